@@ -1,0 +1,33 @@
+# The two commands of the README:
+#   make demo   generate a small cube-single dataset, train CFQL and FQL briefly, evaluate, print a table
+#   make test   run the test suite (excludes tests marked slow)
+# Both create the virtual environment from nothing. torch is pinned exactly first so that pip takes
+# the CPU wheel instead of resolving a CUDA build (users elsewhere keep their own torch).
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+TORCH_PIN ?= torch==2.13.0
+export MUJOCO_GL ?= egl
+
+.PHONY: install test test-all demo bench clean
+
+$(VENV)/.installed: setup.cfg pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q "$(TORCH_PIN)"
+	$(PY) -m pip install -q -e ".[test]"
+	touch $@
+
+install: $(VENV)/.installed
+
+test: $(VENV)/.installed
+	$(PY) -m pytest -q
+
+test-all: $(VENV)/.installed
+	$(PY) -m pytest -q -m ""
+
+demo: $(VENV)/.installed
+	$(PY) -m sb3_cfql.demo
+
+clean:
+	rm -rf $(VENV) demo_out
