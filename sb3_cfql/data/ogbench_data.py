@@ -1,0 +1,432 @@
+"""Load OGBench ``.npz`` datasets into the compact :class:`~sb3_cfql.data.dataset.OfflineDataset` layout.
+
+OGBench files hold one row per environment step (``observations``, ``actions``, ``terminals``, ``qpos``,
+``qvel`` and, for scene and puzzle, ``button_states``), with ``terminals == 1`` at the last row of each
+episode. The transition leaving row ``t`` goes to row ``t + 1`` unless row ``t`` is terminal, so
+``valids = 1 - terminals`` and next observations are read by index: frames are never copied.
+
+Single-task rewards and masks come from OGBench's own ``ogbench.relabel_utils.relabel_dataset``, which
+gives a per-row value computed from that row's ``qpos`` (the state ``s_t``). Which row is used for the
+transition ``(s_t, a_t, s_{t+1})`` is the *success timing*:
+
+- ``"post"`` (default): the value of row ``t + 1``, i.e. reward and mask are computed on ``s_{t+1}``.
+  This is what ogbench 1.1 did, what the FQL and CFQL papers used, and the environments' own default.
+- ``"pre"``: the value of row ``t`` (computed on ``s_t``), as ogbench >= 1.2's regular loader does.
+
+Use the same timing for the data and the evaluation environment (see :func:`sb3_cfql.envs.make_ogbench_env`).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import warnings
+import zipfile
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Optional, Tuple, Union
+
+import numpy as np
+
+from sb3_cfql.data.dataset import DatasetError, OfflineDataset
+
+DEFAULT_DATASET_DIR = os.environ.get("OGBENCH_DATA_DIR", "~/.ogbench/data")
+
+#: Dataset actions are clipped to this bound (the flow policies' targets must lie inside [-1, 1]).
+ACTION_CLIP = 1.0 - 1e-5
+
+_SUCCESS_TIMINGS = ("pre", "post")
+_VERSION_RE = re.compile(r"^v\d+$")
+_TASK_RE = re.compile(r"^task(\d+)$")
+# Rows read at once when checking state observations for NaN/inf (bounds the temporary memory).
+_CHECK_CHUNK_ROWS = 65536
+
+
+def parse_dataset_name(name: str) -> Tuple[str, str, Optional[int], bool]:
+    """Split an OGBench dataset name into the environment id and the file stem, as OGBench does.
+
+    ``visual-cube-single-play-singletask-task1-v0`` gives env ``visual-cube-single-singletask-task1-v0``,
+    file ``visual-cube-single-play-v0``, task 1, visual. A single-task name without ``taskN``
+    (``cube-single-play-singletask-v0``) uses the environment's default task (task ``None``).
+    A goal-conditioned name (``cube-single-play-v0``) gives env ``cube-single-v0`` and task ``None``.
+
+    :param name: OGBench dataset name.
+    :return: ``(env_name, file_stem, task_id or None, is_visual)``
+    """
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"Expected an OGBench dataset name such as 'cube-single-play-singletask-task1-v0', got {name!r}")
+    splits = name.split("-")
+    if len(splits) < 3 or not _VERSION_RE.match(splits[-1]):
+        raise ValueError(
+            f"{name!r} is not an OGBench dataset name: expected '<env>-<dataset type>[-singletask[-taskN]]-v<k>', "
+            "e.g. 'cube-single-play-singletask-task1-v0'"
+        )
+    if "oraclerep" in splits:
+        raise ValueError(f"{name!r}: 'oraclerep' datasets (goal-conditioned, oracle representations) are not supported")
+    is_visual = splits[0] == "visual"
+    if "singletask" in splits:
+        pos = splits.index("singletask")
+        if pos < 2:
+            raise ValueError(f"{name!r}: expected '<env>-<dataset type>-singletask...', found no dataset type before 'singletask'")
+        middle = splits[pos + 1 : -1]
+        task_id = None
+        if middle:
+            match = _TASK_RE.match(middle[0]) if len(middle) == 1 else None
+            if match is None:
+                raise ValueError(f"{name!r}: expected 'taskN' (or nothing) between 'singletask' and the version")
+            task_id = int(match.group(1))
+        env_name = "-".join(splits[: pos - 1] + splits[pos:])
+        file_stem = "-".join(splits[:pos] + splits[-1:])
+        return env_name, file_stem, task_id, is_visual
+    env_name = "-".join(splits[:-2] + splits[-1:])
+    return env_name, name, None, is_visual
+
+
+def _is_registered_env(name: str) -> bool:
+    import gymnasium
+
+    import ogbench  # noqa: F401  (registers the OGBench environments)
+
+    return name in gymnasium.registry
+
+
+def ogbench_env_id(name: str) -> str:
+    """The gymnasium id of the environment for an OGBench dataset name or environment id.
+
+    :param name: dataset name (``cube-single-play-singletask-task1-v0``) or env id (``cube-single-singletask-task1-v0``)
+    :return: the registered environment id
+    """
+    if _is_registered_env(name):
+        return name
+    env_name = parse_dataset_name(name)[0]
+    if not _is_registered_env(env_name):
+        raise ValueError(f"{name!r}: environment {env_name!r} is not registered by ogbench")
+    return env_name
+
+
+def make_single_task_env(name: str, **env_kwargs: Any):
+    """Build the OGBench environment of a dataset name or env id (no file access, no download).
+
+    :param name: dataset name or environment id
+    :param env_kwargs: passed to the environment (e.g. ``success_timing``)
+    :return: the gymnasium environment
+    """
+    import gymnasium
+    import ogbench
+
+    if _is_registered_env(name):
+        return gymnasium.make(name, **env_kwargs)
+    return ogbench.make_env_and_datasets(name, env_only=True, **env_kwargs)
+
+
+def _missing_file_error(path: Path, name: str, split: str) -> DatasetError:
+    stem = path.name[: -len(".npz")] if path.name.endswith(".npz") else path.name
+    if stem.endswith("-val"):
+        stem = stem[: -len("-val")]
+    family = "-".join(stem.split("-")[:-2]) or stem  # drop '<dataset type>-v<k>'
+    family = family[len("visual-") :] if family.startswith("visual-") else family
+    return DatasetError(
+        f"OGBench dataset {name!r} ({split} split) not found: looked for {path}. "
+        "This machine cannot download OGBench data (no network access to the dataset server). Either "
+        f"generate it locally with `python -m sb3_cfql.data.generate --env {family} ...` (see its --help), "
+        f"or download it on a machine with network access with `ogbench.download_datasets([{stem!r}])` "
+        f"and copy the files into {path.parent} (or set OGBENCH_DATA_DIR / pass dataset_dir)."
+    )
+
+
+def resolve_dataset_path(name: str, dataset_dir: Optional[Union[str, Path]] = None, split: str = "train") -> Path:
+    """Path of an OGBench dataset file, checked to exist.
+
+    :param name: OGBench dataset name (the task part is dropped: one file serves all tasks)
+    :param dataset_dir: folder of the files (default :data:`DEFAULT_DATASET_DIR`)
+    :param split: ``"train"`` (``NAME.npz``) or ``"val"`` (``NAME-val.npz``)
+    :return: the path of the existing file
+    """
+    if split not in ("train", "val"):
+        raise ValueError(f"split must be 'train' or 'val', got {split!r}")
+    _, file_stem, _, _ = parse_dataset_name(name)
+    folder = Path(os.path.expanduser(str(dataset_dir if dataset_dir is not None else DEFAULT_DATASET_DIR)))
+    path = folder / (file_stem + ("-val" if split == "val" else "") + ".npz")
+    if not path.is_file():
+        raise _missing_file_error(path, name, split)
+    return path
+
+
+def _read_small(raw: Mapping, key: str, source: str) -> np.ndarray:
+    if key not in raw:
+        raise DatasetError(f"{source}: missing key {key!r} (keys present: {sorted(raw.keys())})")
+    return np.asarray(raw[key][()])
+
+
+def _check_finite_rows(array: Any, source: str, key: str) -> None:
+    """Check for NaN/inf chunk by chunk, so that a lazily read array is never loaded whole."""
+    n = array.shape[0]
+    for start in range(0, n, _CHECK_CHUNK_ROWS):
+        chunk = np.asarray(array[start : start + _CHECK_CHUNK_ROWS])
+        finite = np.isfinite(chunk)
+        if not finite.all():
+            bad_row = start + int(np.argwhere(~finite)[0][0])
+            raise DatasetError(f"{source}: key {key!r} has NaN or inf values (first at row {bad_row}); expected finite values")
+
+
+def _check_observations(observations: Any, n: int, env: Any, source: str) -> bool:
+    """Validate the observation array without reading it whole; return whether it holds pixels."""
+    shape = tuple(getattr(observations, "shape", ()))
+    dtype = np.dtype(getattr(observations, "dtype", np.float64))
+    if len(shape) == 0 or shape[0] != n:
+        raise DatasetError(f"{source}: key 'observations' has shape {shape}; expected {n} rows (as many as 'actions')")
+    is_pixels = len(shape) == 4
+    if is_pixels:
+        if dtype != np.uint8 or shape[-1] not in (1, 3):
+            raise DatasetError(
+                f"{source}: key 'observations' is {dtype} {shape}; pixel observations must be uint8 (N, H, W, C) "
+                "with C = 3 (or 1)"
+            )
+    elif len(shape) == 2:
+        if not np.issubdtype(dtype, np.floating):
+            raise DatasetError(f"{source}: key 'observations' is {dtype}; state observations must be float (N, obs_dim)")
+    else:
+        raise DatasetError(
+            f"{source}: key 'observations' has shape {shape}; expected (N, obs_dim) float states or (N, H, W, C) uint8 pixels"
+        )
+    if env is not None:
+        space = env.observation_space
+        if tuple(space.shape) != shape[1:]:
+            raise DatasetError(
+                f"{source}: observations have shape {shape[1:]} per row but the environment's observation space is "
+                f"{space} (wrong dataset for this environment?)"
+            )
+        if is_pixels != (np.dtype(space.dtype) == np.uint8):
+            raise DatasetError(f"{source}: observations are {dtype} but the environment's observation space is {space}")
+    if not is_pixels:
+        _check_finite_rows(observations, source, "observations")
+    return is_pixels
+
+
+def _single_task_rewards(
+    raw: Mapping, env_name: str, env: Any, n: int, source: str, success_timing: str
+) -> Tuple[np.ndarray, np.ndarray, dict]:
+    from ogbench.relabel_utils import relabel_dataset
+
+    info = {}
+    for key in ("qpos", "button_states"):
+        if key in raw:
+            info[key] = _read_small(raw, key, source)
+            if info[key].shape[0] != n:
+                raise DatasetError(f"{source}: key {key!r} has {info[key].shape[0]} rows; expected {n} (as many as 'actions')")
+    if "qpos" not in info:
+        raise DatasetError(f"{source}: missing key 'qpos', needed to compute single-task rewards (keys: {sorted(raw.keys())})")
+    env_id = ogbench_env_id(env_name)
+    if ("scene" in env_id or "puzzle" in env_id) and "button_states" not in info:
+        raise DatasetError(f"{source}: missing key 'button_states', needed to compute {env_id} rewards")
+    if env is None:
+        env = make_single_task_env(env_name)
+    if getattr(env.unwrapped, "_reward_task_id", None) is None:
+        raise DatasetError(f"{source}: environment {env_id!r} is not a single-task environment; rewards cannot be computed")
+    relabelled = dict(info)
+    relabel_dataset(env_id, env, relabelled)
+    rewards, masks = relabelled["rewards"], relabelled["masks"]
+    if success_timing == "post":
+        # The transition leaving row t is scored on s_{t+1} = row t + 1. The last row has no successor
+        # (it is never a valid transition): keep its own value.
+        rewards = np.concatenate([rewards[1:], rewards[-1:]])
+        masks = np.concatenate([masks[1:], masks[-1:]])
+    return rewards.astype(np.float32), masks.astype(np.float32), info
+
+
+def ogbench_dataset_from_arrays(
+    raw: Mapping,
+    env_name: Optional[str],
+    source: str,
+    env: Any = None,
+    success_timing: str = "post",
+    keep_info: bool = False,
+) -> OfflineDataset:
+    """Validate raw OGBench arrays and build the compact :class:`OfflineDataset` (frames are not copied).
+
+    :param raw: mapping with ``observations``, ``actions``, ``terminals`` and ``qpos`` (+ ``button_states``),
+        as numpy arrays or lazily read arrays (h5py datasets): ``observations`` is never read whole,
+        except to check state observations for NaN/inf chunk by chunk.
+        If it holds ``rewards`` (and optionally ``masks``, default 1), these are used instead of relabelling.
+    :param env_name: OGBench single-task dataset name or env id that defines the task
+        (``cube-single-play-singletask-task1-v0``); may be ``None`` when ``raw`` holds rewards.
+    :param source: where the arrays come from (a path), used in error messages
+    :param env: the environment used to check observation shapes and to relabel rewards;
+        built from ``env_name`` when needed and not given
+    :param success_timing: ``"post"`` (reward/mask of the transition leaving row t computed on row t + 1,
+        as in ogbench 1.1 and the papers) or ``"pre"`` (on row t, as ogbench >= 1.2's loader)
+    :param keep_info: keep ``qpos`` / ``button_states`` in ``dataset.info``
+    :return: the dataset
+    """
+    if success_timing not in _SUCCESS_TIMINGS:
+        raise ValueError(f"success_timing must be 'pre' or 'post', got {success_timing!r}")
+    source = str(source)
+    if "observations" not in raw:
+        raise DatasetError(f"{source}: missing key 'observations' (keys present: {sorted(raw.keys())})")
+
+    actions = _read_small(raw, "actions", source)
+    if actions.ndim != 2 or not np.issubdtype(actions.dtype, np.floating):
+        raise DatasetError(f"{source}: key 'actions' is {actions.dtype} {actions.shape}; expected float (N, action_dim)")
+    n = actions.shape[0]
+    if n < 2:
+        raise DatasetError(f"{source}: {n} rows; expected at least 2 (one transition)")
+    if not np.isfinite(actions).all():
+        bad_row = int(np.argwhere(~np.isfinite(actions))[0][0])
+        raise DatasetError(f"{source}: key 'actions' has NaN or inf values (first at row {bad_row}); expected finite values")
+    actions = np.clip(actions.astype(np.float32, copy=False), -ACTION_CLIP, ACTION_CLIP)
+
+    terminals = _read_small(raw, "terminals", source)
+    if terminals.shape != (n,):
+        raise DatasetError(f"{source}: key 'terminals' has shape {terminals.shape}; expected ({n},) (one flag per row)")
+    if not np.isin(terminals, (0, 1)).all():
+        raise DatasetError(f"{source}: key 'terminals' must hold only 0 and 1")
+    terminals = terminals.astype(bool)
+    if not terminals[-1]:
+        raise DatasetError(f"{source}: key 'terminals' is 0 at the last row; expected 1 (the file ends inside an episode)")
+
+    if env is None and env_name is not None:
+        env = make_single_task_env(env_name)
+    observations = raw["observations"]
+    is_pixels = _check_observations(observations, n, env, source)
+    if isinstance(observations, np.ndarray) and not is_pixels and observations.dtype != np.float32:
+        observations = observations.astype(np.float32)  # states only (small); frames are never copied
+
+    info: dict = {}
+    if "rewards" in raw:
+        rewards = _read_small(raw, "rewards", source).astype(np.float32).reshape(-1)
+        masks = _read_small(raw, "masks", source).astype(np.float32).reshape(-1) if "masks" in raw else np.ones(n, np.float32)
+        if rewards.shape != (n,) or masks.shape != (n,):
+            raise DatasetError(f"{source}: keys 'rewards'/'masks' have shapes {rewards.shape}/{masks.shape}; expected ({n},)")
+    else:
+        if env_name is None or "singletask" not in ogbench_env_id(env_name).split("-"):
+            raise DatasetError(
+                f"{source}: {env_name!r} is not a single-task name and the file has no 'rewards'; give a single-task "
+                "dataset name such as 'cube-single-play-singletask-task1-v0' to compute rewards for that task"
+            )
+        rewards, masks, info = _single_task_rewards(raw, env_name, env, n, source, success_timing)
+    return OfflineDataset(
+        observations=observations,
+        actions=actions,
+        rewards=rewards,
+        masks=masks,
+        valids=~terminals,
+        source=source,
+        info=info if keep_info else {},
+    )
+
+
+def _looks_like_path(name_or_path: Union[str, Path]) -> bool:
+    text = str(name_or_path)
+    return isinstance(name_or_path, Path) or text.endswith(".npz") or os.sep in text
+
+
+def _dataset_name_from_file(path: Path) -> Optional[str]:
+    """``cube-single-play-v0.npz`` -> ``cube-single-play-singletask-v0`` (default task), if it parses."""
+    stem = path.name[: -len(".npz")] if path.name.endswith(".npz") else path.stem
+    if stem.endswith("-val"):
+        stem = stem[: -len("-val")]
+    try:
+        env_name, _, _, _ = parse_dataset_name(stem)
+    except ValueError:
+        return None
+    if "singletask" in stem.split("-"):
+        return stem
+    splits = stem.split("-")
+    candidate = "-".join(splits[:-1] + ["singletask", splits[-1]])
+    try:
+        return candidate if _is_registered_env(parse_dataset_name(candidate)[0]) else None
+    except ValueError:
+        return None
+
+
+def _open_npz(path: Path):
+    try:
+        return np.load(path, allow_pickle=False)
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError) as error:
+        raise DatasetError(f"{path}: cannot read the file as an .npz archive (truncated or corrupt?): {error}") from error
+
+
+def load_ogbench_dataset(
+    name_or_path: Union[str, Path],
+    dataset_dir: Optional[Union[str, Path]] = None,
+    split: str = "train",
+    env: Any = None,
+    success_timing: str = "post",
+    env_name: Optional[str] = None,
+    keep_info: bool = False,
+) -> OfflineDataset:
+    """Load one OGBench file (by dataset name or explicit ``.npz`` path) as an :class:`OfflineDataset`.
+
+    :param name_or_path: single-task dataset name (``cube-single-play-singletask-task1-v0``) or a ``.npz`` path
+    :param dataset_dir: folder of the files when a name is given (default :data:`DEFAULT_DATASET_DIR`)
+    :param split: ``"train"`` or ``"val"`` (names only; a path is read as given)
+    :param env: environment used for checks and relabelling (built from the name when ``None``)
+    :param success_timing: ``"post"`` or ``"pre"`` (see the module docstring)
+    :param env_name: dataset name or env id defining the task, for a path; when ``None`` it is inferred from an
+        OGBench-like file name (``cube-single-play-v0.npz`` -> the environment's default task)
+    :param keep_info: keep ``qpos`` / ``button_states`` in ``dataset.info``
+    :return: the dataset
+    """
+    if _looks_like_path(name_or_path):
+        path = Path(os.path.expanduser(str(name_or_path)))
+        if env_name is None:
+            env_name = _dataset_name_from_file(path)
+        if not path.is_file():
+            raise DatasetError(
+                f"{path}: file not found. This machine cannot download OGBench data; generate a file with "
+                "`python -m sb3_cfql.data.generate --env <family> ...` or download it elsewhere with "
+                "`ogbench.download_datasets([...])`."
+            )
+    else:
+        path = resolve_dataset_path(str(name_or_path), dataset_dir, split)
+        env_name = env_name or str(name_or_path)
+    npz = _open_npz(path)
+    try:
+        try:
+            return ogbench_dataset_from_arrays(
+                npz, env_name, str(path), env=env, success_timing=success_timing, keep_info=keep_info
+            )
+        except DatasetError:
+            raise
+        except (zipfile.BadZipFile, EOFError, OSError, ValueError) as error:
+            raise DatasetError(f"{path}: cannot read the archive's arrays (truncated or corrupt?): {error}") from error
+    finally:
+        npz.close()
+
+
+def load_ogbench(
+    name: str,
+    dataset_dir: Optional[Union[str, Path]] = None,
+    path: Optional[Union[str, Path]] = None,
+    env: Any = None,
+    success_timing: str = "post",
+    keep_info: bool = False,
+) -> Tuple[OfflineDataset, Optional[OfflineDataset]]:
+    """Load the train and validation files of an OGBench single-task dataset.
+
+    :param name: single-task dataset name (defines the task)
+    :param dataset_dir: folder of the files (default :data:`DEFAULT_DATASET_DIR`)
+    :param path: explicit train ``.npz`` path (its validation file is ``<path>-val.npz``)
+    :param env: environment used for checks and relabelling (built once from ``name`` when ``None``)
+    :param success_timing: ``"post"`` or ``"pre"`` (see the module docstring)
+    :param keep_info: keep ``qpos`` / ``button_states`` in ``dataset.info``
+    :return: ``(train, val)``; ``val`` is ``None`` (with a warning) when the validation file is missing
+    """
+    if env is None:
+        env = make_single_task_env(name)
+    kwargs = dict(env=env, success_timing=success_timing, keep_info=keep_info)
+    if path is not None:
+        train_path = Path(os.path.expanduser(str(path)))
+        val_path = train_path.with_name(train_path.name[: -len(".npz")] + "-val.npz") if train_path.name.endswith(".npz") else None
+        train = load_ogbench_dataset(train_path, env_name=name, **kwargs)
+    else:
+        train = load_ogbench_dataset(name, dataset_dir=dataset_dir, split="train", **kwargs)
+        folder = Path(os.path.expanduser(str(dataset_dir if dataset_dir is not None else DEFAULT_DATASET_DIR)))
+        val_path = folder / (parse_dataset_name(name)[1] + "-val.npz")
+    if val_path is None or not val_path.is_file():
+        warnings.warn(
+            f"Validation file {val_path} not found: training goes on without validation.",
+            stacklevel=2,
+        )
+        return train, None
+    return train, load_ogbench_dataset(val_path, env_name=name, **kwargs)

@@ -1,0 +1,34 @@
+"""Shared test setup: headless rendering and tiny OGBench-format files."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import pytest  # noqa: E402
+
+from tests.helpers import make_ogbench_npz  # noqa: E402
+
+STATE_NAME = "cube-single-play-singletask-task1-v0"
+PIXEL_NAME = "visual-cube-single-play-singletask-task1-v0"
+
+
+@pytest.fixture(scope="session")
+def cube_env():
+    """The single-task cube-single task1 state env (shared: building one takes about a second)."""
+    import ogbench
+
+    env = ogbench.make_env_and_datasets(STATE_NAME, env_only=True)
+    yield env
+    env.close()
+
+
+@pytest.fixture
+def state_npz(tmp_path):
+    """``cube-single-play-v0.npz`` (+ ``-val``) in ``tmp_path``: 3 episodes x 20 rows of real env states."""
+    return make_ogbench_npz(tmp_path / "cube-single-play-v0.npz", n_episodes=3, ep_len=20)
+
+
+@pytest.fixture
+def pixel_npz(tmp_path):
+    """``visual-cube-single-play-v0.npz`` (+ ``-val``) in ``tmp_path``: 2 episodes x 10 rows of random frames."""
+    return make_ogbench_npz(tmp_path / "visual-cube-single-play-v0.npz", n_episodes=2, ep_len=10, pixels=True)
