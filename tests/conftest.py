@@ -22,6 +22,16 @@ def cube_env():
     env.close()
 
 
+@pytest.fixture(scope="session")
+def visual_env():
+    """The single-task visual cube-single task1 env (shared: building and resetting one takes seconds)."""
+    import ogbench
+
+    env = ogbench.make_env_and_datasets(PIXEL_NAME, env_only=True)
+    yield env
+    env.close()
+
+
 @pytest.fixture
 def state_npz(tmp_path):
     """``cube-single-play-v0.npz`` (+ ``-val``) in ``tmp_path``: 3 episodes x 20 rows of real env states."""

@@ -227,10 +227,10 @@ def test_action_space_must_match_the_data():
         )
 
 
-def test_buffer_over_a_loaded_ogbench_pixel_file(pixel_npz, tmp_path):
+def test_buffer_over_a_loaded_ogbench_pixel_file(pixel_npz, tmp_path, visual_env):
     from sb3_cfql.data.ogbench_data import load_ogbench_dataset
 
-    dataset = load_ogbench_dataset("visual-cube-single-play-singletask-task1-v0", dataset_dir=tmp_path)
+    dataset = load_ogbench_dataset("visual-cube-single-play-singletask-task1-v0", dataset_dir=tmp_path, env=visual_env)
     buffer = OfflineReplayBuffer(
         dataset, spaces.Box(0, 255, (9, 64, 64), np.uint8), spaces.Box(-1, 1, (5,)), device="cpu", frame_stack=3
     )
