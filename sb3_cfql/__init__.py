@@ -1,3 +1,8 @@
 """sb3_cfql: Causal Flow Q-Learning (CFQL) and Flow Q-Learning (FQL) for Stable-Baselines3."""
 
+from sb3_cfql.cfql.cfql import CFQL, FQL, NonFiniteLossError
+from sb3_cfql.cfql.policies import CnnPolicy, MlpPolicy, MultiInputPolicy
+
 __version__ = "0.1.0"
+
+__all__ = ["CFQL", "FQL", "NonFiniteLossError", "MlpPolicy", "CnnPolicy", "MultiInputPolicy", "__version__"]

@@ -1,0 +1,260 @@
+"""Networks of CFQL / FQL and the ``MlpPolicy`` / ``CnnPolicy`` / ``MultiInputPolicy`` aliases.
+
+Four networks, as in the reference (``spec/ALGORITHM.md``, Architecture), each with its own encoder
+(a features extractor; for states SB3's ``FlattenExtractor``, which has no parameters):
+
+- ``critic``: ensemble ``Q_k(s, a)``, k = 1..K, input ``[enc(s), a]``, LayerNorm, plus ``critic_target``
+  (a Polyak copy of the critic *and* its encoder);
+- ``flow``: the BC flow velocity field ``v(s, x_t, t)``, input ``[enc(s), x_t, t]``;
+- ``actor``: the one-step policy ``mu(s, z)``, input ``[enc(s), z]``; it is the policy that acts;
+- ``discriminator``: ``D(s, a)``, one logit, input ``[enc(s), a]``, LayerNorm (CFQL only).
+
+Actions live in [-1, 1] inside the networks; ``predict`` rescales them to the env's bounds
+(SB3's ``squash_output`` convention).
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any, Dict, List, Optional, Sequence, Type, Union
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.preprocessing import preprocess_obs
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from torch import nn
+
+from sb3_cfql.common.networks import MLP, EnsembleMLP
+
+NET_NAMES = ("critic", "flow", "actor", "discriminator")
+
+
+class EncodedNet(nn.Module):
+    """An encoder followed by a head that takes ``[enc(s), *extra_inputs]``."""
+
+    def __init__(self, encoder: BaseFeaturesExtractor, head: nn.Module, observation_space: spaces.Space):
+        super().__init__()
+        self.encoder = encoder
+        self.head = head
+        self.observation_space = observation_space
+
+    def encode(self, obs: PyTorchObs) -> th.Tensor:
+        # Images stay in [0, 255] here: the pixel encoders divide by 255 themselves.
+        return self.encoder(preprocess_obs(obs, self.observation_space, normalize_images=False))
+
+    def forward_features(self, features: th.Tensor, *inputs: th.Tensor, **kwargs: Any) -> th.Tensor:
+        return self.head(th.cat([features, *inputs], dim=-1), **kwargs)
+
+    def forward(self, obs: PyTorchObs, *inputs: th.Tensor, **kwargs: Any) -> th.Tensor:
+        return self.forward_features(self.encode(obs), *inputs, **kwargs)
+
+
+class CriticEnsemble(EncodedNet):
+    """``Q_k(s, a)`` for all k at once; returns ``(K, B)``."""
+
+    def forward_features(self, features: th.Tensor, actions: th.Tensor, detach_params: bool = False) -> th.Tensor:
+        return self.head(th.cat([features, actions], dim=-1), detach_params=detach_params).squeeze(-1)
+
+
+class CFQLPolicy(BasePolicy):
+    """Policy (all networks) of CFQL and FQL.
+
+    :param observation_space: observation space
+    :param action_space: action space (Box)
+    :param lr_schedule: learning-rate schedule (Adam over all parameters)
+    :param net_arch: hidden widths, either one list for every network or a dict with keys among
+        ``critic``, ``flow``, ``actor``, ``discriminator`` (default 4 x 512 for each, as the reference)
+    :param n_critics: ensemble size K of the critic
+    :param causal: build the discriminator (CFQL); FQL does not need it
+    :param critic_layer_norm: LayerNorm in the critic (reference: True)
+    :param actor_layer_norm: LayerNorm in the BC flow and one-step actor (reference: False)
+    :param discriminator_layer_norm: LayerNorm in the discriminator (reference: True)
+    :param features_extractor_class: encoder class; one instance per network (and a Polyak copy for the
+        target critic) unless ``share_features_extractor``
+    :param features_extractor_kwargs: its keyword arguments
+    :param share_features_extractor: one encoder for all networks. Cheaper (one encoder pass instead of
+        four); the shared encoder is then trained by the sum of the critic, BC flow, distillation, actor Q
+        and discriminator losses, which the reference never does (each encoder there sees only its
+        network's loss).
+    :param normalize_images: kept for SB3 compatibility; images are divided by 255 inside the encoders
+    :param optimizer_class: optimizer (reference: Adam, default betas/eps, no weight decay)
+    :param optimizer_kwargs: its keyword arguments
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        net_arch: Optional[Union[List[int], Dict[str, List[int]]]] = None,
+        n_critics: int = 2,
+        causal: bool = True,
+        critic_layer_norm: bool = True,
+        actor_layer_norm: bool = False,
+        discriminator_layer_norm: bool = True,
+        features_extractor_class: Type[BaseFeaturesExtractor] = FlattenExtractor,
+        features_extractor_kwargs: Optional[Dict[str, Any]] = None,
+        share_features_extractor: bool = False,
+        normalize_images: bool = True,
+        optimizer_class: Type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_kwargs: Optional[Dict[str, Any]] = None,
+    ):
+        if not isinstance(action_space, spaces.Box):
+            raise ValueError(f"CFQL needs a continuous (Box) action space, got {action_space}")
+        super().__init__(
+            observation_space,
+            action_space,
+            features_extractor_class,
+            features_extractor_kwargs,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+            squash_output=True,
+            normalize_images=normalize_images,
+        )
+        if net_arch is None:
+            net_arch = [512, 512, 512, 512]
+        if isinstance(net_arch, dict):
+            unknown = set(net_arch) - set(NET_NAMES)
+            if unknown:
+                raise ValueError(f"net_arch has unknown keys {sorted(unknown)}; expected some of {NET_NAMES}")
+            arch = {name: list(net_arch.get(name, [512, 512, 512, 512])) for name in NET_NAMES}
+        else:
+            arch = {name: list(net_arch) for name in NET_NAMES}
+        self.net_arch = net_arch
+        self.n_critics = n_critics
+        self.causal = causal
+        self.critic_layer_norm = critic_layer_norm
+        self.actor_layer_norm = actor_layer_norm
+        self.discriminator_layer_norm = discriminator_layer_norm
+        self.share_features_extractor = share_features_extractor
+        self.action_dim = int(action_space.shape[0])
+        self._build(arch, lr_schedule)
+
+    def _build(self, arch: Dict[str, List[int]], lr_schedule: Schedule) -> None:
+        shared = self.make_features_extractor() if self.share_features_extractor else None
+
+        def encoder() -> BaseFeaturesExtractor:
+            return shared if shared is not None else self.make_features_extractor()
+
+        act = self.action_dim
+        obs_space = self.observation_space
+        enc = encoder()
+        self.critic = CriticEnsemble(
+            enc,
+            EnsembleMLP(self.n_critics, enc.features_dim + act, arch["critic"], 1, layer_norm=self.critic_layer_norm),
+            obs_space,
+        )
+        enc = encoder()
+        self.flow = EncodedNet(
+            enc, MLP(enc.features_dim + act + 1, arch["flow"], act, layer_norm=self.actor_layer_norm), obs_space
+        )
+        enc = encoder()
+        self.actor = EncodedNet(
+            enc, MLP(enc.features_dim + act, arch["actor"], act, layer_norm=self.actor_layer_norm), obs_space
+        )
+        self.discriminator: Optional[EncodedNet] = None
+        if self.causal:
+            enc = encoder()
+            self.discriminator = EncodedNet(
+                enc,
+                MLP(enc.features_dim + act, arch["discriminator"], 1, layer_norm=self.discriminator_layer_norm),
+                obs_space,
+            )
+        # The target critic copies the critic with its encoder (a shared encoder is copied too).
+        self.critic_target = copy.deepcopy(self.critic)
+        self.critic_target.requires_grad_(False)
+
+        params = [p for name, p in self.named_parameters() if not name.startswith("critic_target.")]
+        # A shared encoder appears under several names; one Adam state per tensor.
+        unique = list({id(p): p for p in params}.values())
+        self.optimizer = self.optimizer_class(unique, lr=lr_schedule(1), **self.optimizer_kwargs)
+
+    def _get_constructor_parameters(self) -> Dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            dict(
+                net_arch=self.net_arch,
+                n_critics=self.n_critics,
+                causal=self.causal,
+                critic_layer_norm=self.critic_layer_norm,
+                actor_layer_norm=self.actor_layer_norm,
+                discriminator_layer_norm=self.discriminator_layer_norm,
+                features_extractor_class=self.features_extractor_class,
+                features_extractor_kwargs=self.features_extractor_kwargs,
+                share_features_extractor=self.share_features_extractor,
+                lr_schedule=self._dummy_schedule,
+                optimizer_class=self.optimizer_class,
+                optimizer_kwargs=self.optimizer_kwargs,
+            )
+        )
+        return data
+
+    @staticmethod
+    def _dummy_schedule(progress_remaining: float) -> float:
+        return 0.0
+
+    # ----------------------------------------------------------------------------------------- acting
+    def one_step_actions(self, obs: PyTorchObs, noise: th.Tensor) -> th.Tensor:
+        """``clip(mu(s, z), -1, 1)``: the action the policy takes for noise ``z``."""
+        return self.actor(obs, noise).clamp(-1.0, 1.0)
+
+    def forward(self, obs: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        return self._predict(obs, deterministic=deterministic)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        """Stochastic by default (noise ``z ~ N(0, I)``, as the reference evaluates);
+        ``deterministic=True`` feeds ``z = 0``, the mode of the noise, giving one fixed action per state
+        (not the mode of the action distribution, which a flow policy does not expose)."""
+        features = self.actor.encode(observation)
+        shape = (features.shape[0], self.action_dim)
+        noise = th.zeros(shape, device=features.device) if deterministic else th.randn(shape, device=features.device)
+        return self.actor.forward_features(features, noise).clamp(-1.0, 1.0)
+
+    def set_training_mode(self, mode: bool) -> None:
+        for name in ("critic", "flow", "actor", "discriminator"):
+            module = getattr(self, name)
+            if module is not None:
+                module.train(mode)
+        self.training = mode
+
+    # ------------------------------------------------------------------------------------ flow policy
+    @th.no_grad()
+    def flow_actions_from_features(self, features: th.Tensor, noise: th.Tensor, flow_steps: int) -> th.Tensor:
+        """Euler integration of the BC flow from ``x_0 = z`` over ``flow_steps`` steps, then clip."""
+        x = noise
+        times = th.arange(flow_steps, device=noise.device, dtype=noise.dtype).div_(flow_steps)
+        t = th.empty(noise.shape[0], 1, device=noise.device, dtype=noise.dtype)
+        for i in range(flow_steps):
+            t.fill_(times[i])
+            x = x + self.flow.forward_features(features, x, t) / flow_steps
+        return x.clamp(-1.0, 1.0)
+
+    def flow_actions(self, obs: PyTorchObs, noise: th.Tensor, flow_steps: int = 10) -> th.Tensor:
+        """Actions of the BC flow policy (no gradient)."""
+        with th.no_grad():
+            return self.flow_actions_from_features(self.flow.encode(obs), noise, flow_steps)
+
+
+MlpPolicy = CFQLPolicy
+
+
+class CnnPolicy(CFQLPolicy):
+    """CFQL policy for image observations: one IMPALA-small encoder per network (see ``CFQLPolicy``)."""
+
+    def __init__(self, observation_space: spaces.Space, action_space: spaces.Box, lr_schedule: Schedule, **kwargs):
+        from sb3_cfql.common.torch_layers import ImpalaEncoder
+
+        kwargs.setdefault("features_extractor_class", ImpalaEncoder)
+        super().__init__(observation_space, action_space, lr_schedule, **kwargs)
+
+
+class MultiInputPolicy(CFQLPolicy):
+    """CFQL policy for ``Dict`` observations: image keys through an IMPALA encoder, vectors concatenated."""
+
+    def __init__(self, observation_space: spaces.Space, action_space: spaces.Box, lr_schedule: Schedule, **kwargs):
+        from sb3_cfql.common.torch_layers import ImpalaCombinedExtractor
+
+        kwargs.setdefault("features_extractor_class", ImpalaCombinedExtractor)
+        super().__init__(observation_space, action_space, lr_schedule, **kwargs)

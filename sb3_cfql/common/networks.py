@@ -1,0 +1,129 @@
+"""MLP building blocks shaped like the FQL reference networks.
+
+Reference MLP: ``Dense -> GELU(tanh approx.) [-> LayerNorm]`` for every hidden layer, last layer linear,
+Xavier-uniform ("fan_avg", uniform) weights and zero biases. Flax's LayerNorm uses ``eps=1e-6``.
+
+Ensembles (the critic) are one batched tensor op: the weights of the K members are stacked as
+``(K, in, out)`` and applied with one batched matmul, never a Python loop over K modules.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import List, Sequence
+
+import torch as th
+import torch.nn.functional as F
+from torch import nn
+
+LAYER_NORM_EPS = 1e-6
+
+
+def gelu_tanh() -> nn.Module:
+    return nn.GELU(approximate="tanh")
+
+
+class MLP(nn.Module):
+    """A plain MLP: hidden layers with GELU (and optionally LayerNorm), linear output.
+
+    :param in_dim: input width
+    :param hidden_dims: widths of the hidden layers (the reference uses 4 x 512)
+    :param out_dim: output width
+    :param layer_norm: whether a LayerNorm follows each hidden activation
+    """
+
+    def __init__(self, in_dim: int, hidden_dims: Sequence[int], out_dim: int, layer_norm: bool = False):
+        super().__init__()
+        layers: List[nn.Module] = []
+        last = in_dim
+        for width in hidden_dims:
+            layers.append(nn.Linear(last, width))
+            layers.append(gelu_tanh())
+            if layer_norm:
+                layers.append(nn.LayerNorm(width, eps=LAYER_NORM_EPS))
+            last = width
+        layers.append(nn.Linear(last, out_dim))
+        self.net = nn.Sequential(*layers)
+        for module in self.net:
+            if isinstance(module, nn.Linear):
+                nn.init.xavier_uniform_(module.weight)
+                nn.init.zeros_(module.bias)
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        return self.net(x)
+
+
+class EnsembleLinear(nn.Module):
+    """K independent linear layers applied as one batched matmul.
+
+    Input ``(B, in)`` (shared by all members) or ``(K, B, in)``; output ``(K, B, out)``.
+    """
+
+    def __init__(self, n_members: int, in_dim: int, out_dim: int):
+        super().__init__()
+        self.n_members, self.in_dim, self.out_dim = n_members, in_dim, out_dim
+        self.weight = nn.Parameter(th.empty(n_members, in_dim, out_dim))
+        self.bias = nn.Parameter(th.zeros(n_members, 1, out_dim))
+        bound = math.sqrt(6.0 / (in_dim + out_dim))  # Xavier uniform for each member
+        nn.init.uniform_(self.weight, -bound, bound)
+
+    def forward(self, x: th.Tensor, detach_params: bool = False) -> th.Tensor:
+        weight, bias = self.weight, self.bias
+        if detach_params:
+            weight, bias = weight.detach(), bias.detach()
+        if x.dim() == 2:
+            # (B, in) @ (K, in, out) broadcasts to (K, B, out) without materialising K copies of x.
+            return th.matmul(x, weight) + bias
+        return th.baddbmm(bias, x, weight)
+
+
+class EnsembleLayerNorm(nn.Module):
+    """LayerNorm over the last dim with separate affine parameters per ensemble member."""
+
+    def __init__(self, n_members: int, width: int, eps: float = LAYER_NORM_EPS):
+        super().__init__()
+        self.eps = eps
+        self.weight = nn.Parameter(th.ones(n_members, 1, width))
+        self.bias = nn.Parameter(th.zeros(n_members, 1, width))
+
+    def forward(self, x: th.Tensor, detach_params: bool = False) -> th.Tensor:
+        weight, bias = self.weight, self.bias
+        if detach_params:
+            weight, bias = weight.detach(), bias.detach()
+        x = F.layer_norm(x, x.shape[-1:], eps=self.eps)
+        return x * weight + bias
+
+
+class EnsembleMLP(nn.Module):
+    """K MLPs with the reference layout, evaluated together.
+
+    :param n_members: ensemble size K
+    :param in_dim: input width
+    :param hidden_dims: hidden widths
+    :param out_dim: output width
+    :param layer_norm: LayerNorm after each hidden activation (the reference critic uses it)
+    """
+
+    def __init__(
+        self, n_members: int, in_dim: int, hidden_dims: Sequence[int], out_dim: int, layer_norm: bool = True
+    ):
+        super().__init__()
+        self.n_members = n_members
+        self.linears = nn.ModuleList()
+        self.norms = nn.ModuleList()
+        last = in_dim
+        for width in hidden_dims:
+            self.linears.append(EnsembleLinear(n_members, last, width))
+            self.norms.append(EnsembleLayerNorm(n_members, width) if layer_norm else nn.Identity())
+            last = width
+        self.out = EnsembleLinear(n_members, last, out_dim)
+        self.act = gelu_tanh()
+
+    def forward(self, x: th.Tensor, detach_params: bool = False) -> th.Tensor:
+        """:param detach_params: evaluate with the parameters cut from the graph, so that gradients
+        reach the input (e.g. the actor's action) but never the ensemble's own parameters."""
+        for linear, norm in zip(self.linears, self.norms):
+            x = self.act(linear(x, detach_params))
+            if isinstance(norm, EnsembleLayerNorm):
+                x = norm(x, detach_params)
+        return self.out(x, detach_params)
