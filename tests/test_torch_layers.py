@@ -54,6 +54,16 @@ def test_uint8_and_float_inputs_in_0_255_give_the_same_features():
     th.testing.assert_close(encoder(frames), encoder(frames.float()))
 
 
+def test_leading_batch_dimensions_are_kept():
+    encoder = ImpalaEncoder(PIXELS)
+    frames = random_frames(6)
+    out = encoder(frames.view(2, 3, 9, 64, 64))
+    assert out.shape == (2, 3, 512)
+    th.testing.assert_close(out.view(6, 512), encoder(frames))
+    with pytest.raises(ValueError, match=r"\(B, C, H, W\)"):
+        encoder(frames[0])
+
+
 def test_final_activation_is_tanh_gelu():
     encoder = ImpalaEncoder(PIXELS)
     gelus = [m for m in encoder.modules() if isinstance(m, nn.GELU)]

@@ -205,11 +205,15 @@ class ImpalaEncoder(BaseFeaturesExtractor):
             self.cnn.to(memory_format=th.channels_last)
 
     def forward(self, observations: th.Tensor) -> th.Tensor:
-        x = observations.float() / 255.0
+        """Encode ``(..., C, H, W)`` images (any number of leading batch dimensions) to ``(..., features_dim)``."""
+        if observations.ndim < 4:
+            raise ValueError(f"ImpalaEncoder expects a batch (B, C, H, W), got shape {tuple(observations.shape)}")
+        leading = observations.shape[:-3]
+        x = observations.reshape(-1, *observations.shape[-3:]).float() / 255.0
         if self.channels_last:
             x = x.contiguous(memory_format=th.channels_last)
         x = self.cnn(x)
-        return self.linear(x.flatten(1))
+        return self.linear(x.flatten(1)).view(*leading, self.features_dim)
 
 
 def _xavier_init(module: nn.Module) -> None:
