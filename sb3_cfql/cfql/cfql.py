@@ -30,6 +30,7 @@ from stable_baselines3.common.preprocessing import is_image_space
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, ReplayBufferSamples, Schedule
 from stable_baselines3.common.utils import polyak_update
 
+from sb3_cfql.cfql.online import OnlineMixin
 from sb3_cfql.cfql.policies import CFQLPolicy, CnnPolicy, MlpPolicy, MultiInputPolicy
 
 SelfCFQL = TypeVar("SelfCFQL", bound="CFQL")
@@ -55,7 +56,7 @@ class NonFiniteLossError(FloatingPointError):
     """A loss became NaN or infinite; raised before the optimizer step so the parameters stay finite."""
 
 
-class CFQL(OffPolicyAlgorithm):
+class CFQL(OnlineMixin, OffPolicyAlgorithm):
     """
     Causal Flow Q-Learning (Li, Zhang & Bareinboim, ICML 2026), built on Flow Q-Learning (Park et al., 2025).
 
@@ -93,6 +94,9 @@ class CFQL(OffPolicyAlgorithm):
     :param train_freq: online: update the model every ``train_freq`` steps
     :param gradient_steps: online: gradient steps per update
     :param success_timing: OGBench success timing used to relabel the dataset ("post" matches the papers)
+    :param confounder: a confounder (name, e.g. "pixel-left", or object; see ``sb3_cfql.data.confounders``)
+        applied in place to the offline observations; wrap the evaluation env with the same one
+        (``sb3_cfql.make_env(..., confounder=...)``)
     :param storage_device: where the offline frames live ("cpu", or "cuda" to keep uint8 frames on the GPU)
     :param check_finite: stop with ``NonFiniteLossError`` when a loss becomes NaN/inf (one host sync per step)
     :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...)
@@ -137,6 +141,7 @@ class CFQL(OffPolicyAlgorithm):
         gradient_steps: int = 1,
         action_noise: Optional[ActionNoise] = None,
         success_timing: str = "post",
+        confounder: Any = None,
         storage_device: str = "cpu",
         check_finite: bool = True,
         policy_kwargs: Optional[Dict[str, Any]] = None,
@@ -187,6 +192,7 @@ class CFQL(OffPolicyAlgorithm):
         self.causal = causal
         self.normalize_q_loss = normalize_q_loss
         self.success_timing = success_timing
+        self.confounder = confounder
         self.storage_device = storage_device
         self.check_finite = check_finite
         image_obs = _has_image_obs(self.observation_space)
@@ -195,6 +201,7 @@ class CFQL(OffPolicyAlgorithm):
         self.offline_steps = 0  # gradient steps taken on offline data (drives the disc_coef schedule)
         self.offline_buffer = None
         self.val_buffer = None
+        self.online_objective: Optional[str] = None  # None while offline; see OnlineMixin
         self._log_sums: Dict[str, th.Tensor] = {}
         self._log_count = 0
         if _init_setup_model:
@@ -241,6 +248,7 @@ class CFQL(OffPolicyAlgorithm):
             frame_stack=self.frame_stack,
             success_timing=self.success_timing,
             storage_device=self.storage_device,
+            confounder=self.confounder,
             verbose=self.verbose,
         )
 
@@ -443,7 +451,9 @@ class CFQL(OffPolicyAlgorithm):
             self.policy.set_training_mode(True)
 
     def train(self, gradient_steps: int, batch_size: int = 256) -> None:
-        """``gradient_steps`` updates on offline minibatches (the online mixin overrides the sampling)."""
+        """``gradient_steps`` updates on offline minibatches (online: see ``OnlineMixin.train_online``)."""
+        if self.online_objective is not None:
+            return self.train_online(gradient_steps, batch_size)
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
         for _ in range(gradient_steps):
