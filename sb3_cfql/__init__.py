@@ -2,7 +2,9 @@
 
 from sb3_cfql.cfql.cfql import CFQL, FQL, NonFiniteLossError
 from sb3_cfql.cfql.policies import CnnPolicy, MlpPolicy, MultiInputPolicy
+from sb3_cfql.common.env_util import make_env, make_vec_env
+from sb3_cfql.common.evaluation import evaluate
 
 __version__ = "0.1.0"
 
-__all__ = ["CFQL", "FQL", "NonFiniteLossError", "MlpPolicy", "CnnPolicy", "MultiInputPolicy", "__version__"]
+__all__ = ["CFQL", "FQL", "NonFiniteLossError", "MlpPolicy", "CnnPolicy", "MultiInputPolicy", "make_env", "make_vec_env", "evaluate", "__version__"]

@@ -572,18 +572,18 @@ def _env_task_name(env: Any) -> Optional[str]:
 
 
 def _maybe_wrap_frame_stack(env: Any, policy: Any, frame_stack: Optional[int]) -> Any:
-    """Wrap a single image env so that acting sees the same frame stacks as training."""
+    """Wrap a single env with raw RGB frames (H, W, 3) so that acting sees the same frame stacks as
+    training (an env already stacked, e.g. by ``sb3_cfql.make_env``, is left alone)."""
     import gymnasium as gym
 
     if isinstance(env, str) or not isinstance(env, gym.Env):
         return env
-    if not _has_image_obs(env.observation_space):
+    space = env.observation_space
+    if not (isinstance(space, spaces.Box) and len(space.shape) == 3 and space.shape[-1] == 3):
         return env
     k = 3 if frame_stack is None else int(frame_stack)
-    if k <= 1 or getattr(env, "_sb3_cfql_frame_stack", None) is not None:
+    if k <= 1:
         return env
     from sb3_cfql.common.wrappers import FrameStackChannels
 
-    wrapped = FrameStackChannels(env, k)
-    wrapped._sb3_cfql_frame_stack = k
-    return wrapped
+    return FrameStackChannels(env, k)

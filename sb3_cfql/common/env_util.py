@@ -1,0 +1,57 @@
+"""Evaluation environments that see exactly what the offline learner saw.
+
+``make_env`` builds the single-task OGBench env (``info["is_success"]`` for SB3's callbacks), applies the
+same confounder as the dataset, then stacks frames the way the offline buffer does.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Optional
+
+import gymnasium as gym
+from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
+from stable_baselines3.common.vec_env import VecEnv
+
+
+def make_env(
+    name: str,
+    confounder: Any = None,
+    frame_stack: Optional[int] = None,
+    success_timing: str = "post",
+    **env_kwargs: Any,
+) -> gym.Env:
+    """One OGBench evaluation env.
+
+    :param name: OGBench env id (``visual-cube-single-singletask-task1-v0``) or dataset name
+        (``visual-cube-single-play-singletask-task1-v0``)
+    :param confounder: the dataset's confounder (name or object), applied to every observation
+    :param frame_stack: frames stacked on channels for image observations (default 3 for pixels, as the
+        reference; 1 for states)
+    :param success_timing: "post" (the papers' ogbench 1.1 timing) or "pre"
+    :param env_kwargs: passed to the OGBench env (e.g. ``max_episode_steps``)
+    """
+    from sb3_cfql.envs import make_ogbench_env
+
+    env = make_ogbench_env(name, success_timing=success_timing, **env_kwargs)
+    if confounder is not None:
+        from sb3_cfql.data.confounders import ConfounderWrapper
+
+        env = ConfounderWrapper(env, confounder)
+    space = env.observation_space
+    is_image = isinstance(space, gym.spaces.Box) and len(space.shape) == 3
+    k = frame_stack if frame_stack is not None else (3 if is_image else 1)
+    if is_image and k > 1:
+        from sb3_cfql.common.wrappers import FrameStackChannels
+
+        env = FrameStackChannels(env, k)
+    return env
+
+
+def make_vec_env(name: str, n_envs: int = 1, seed: Optional[int] = None, vec_env_cls: Any = None, **kwargs: Any) -> VecEnv:
+    """``n_envs`` copies of :func:`make_env` in a VecEnv (``DummyVecEnv`` by default), each with a Monitor."""
+
+    def factory() -> gym.Env:
+        return make_env(name, **kwargs)
+
+    env_fn: Callable[[], gym.Env] = factory
+    return sb3_make_vec_env(env_fn, n_envs=n_envs, seed=seed, vec_env_cls=vec_env_cls)
