@@ -234,8 +234,8 @@ def collect_episode(
 ) -> Dict[str, np.ndarray]:
     """Roll out one full collection episode (``max_episode_steps`` rows).
 
-    Seeds ``np.random`` (the oracles' and OGBench's source of noise), the env and its action
-    space from ``seed``, so the episode depends on ``seed`` only.
+    Seeds ``np.random`` (the oracles' and OGBench's source of noise) and the env from ``seed``,
+    so the episode depends on ``seed`` only.
 
     :param env: the collection env (:func:`make_collection_env`).
     :param oracles: :func:`make_oracles` of that env.
@@ -248,9 +248,8 @@ def collect_episode(
     p_random = random_action_probability(family, dataset_type)
     markov = dataset_type == "noisy"
     has_buttons = hasattr(env.unwrapped, "_cur_button_states")
-    seeds = np.random.SeedSequence(seed).generate_state(2)
-    np.random.seed(int(seeds[0]))
-    env.action_space.seed(int(seeds[1]))
+    action_dim = int(np.prod(env.action_space.shape))
+    np.random.seed(int(np.random.SeedSequence(seed).generate_state(1)[0]))
     reset_seed: Optional[int] = int(seed)
 
     while True:
@@ -268,7 +267,9 @@ def collect_episode(
         done = False
         while not done:
             if np.random.rand() < p_random:
-                action = env.action_space.sample()
+                # Uniform in [-1, 1]^d like OGBench's action_space.sample(), but seeded (OGBench's
+                # action_space property builds a new, unseeded Box at every access).
+                action = np.random.uniform(-1.0, 1.0, size=action_dim).astype(np.float32)
             else:
                 action = np.asarray(agent.select_action(ob, info))
                 if markov:
@@ -408,7 +409,8 @@ def save_dataset(path: str, arrays: Dict[str, np.ndarray], format: str = "npz", 
                 raise NotImplementedError(
                     "save_dataset(format='h5') needs sb3_cfql.data.hdf5.save_h5, which is not available"
                 ) from e
-            save_h5(tmp, arrays)
+            save_h5(path, arrays)  # atomic itself
+            return path
         else:
             raise ValueError(f"save_dataset: unknown format {format!r}: expected 'npz' or 'h5'")
         os.replace(tmp, path)
