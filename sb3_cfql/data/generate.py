@@ -26,7 +26,8 @@ so a pixel dataset made this way carries the observation mismatch the CFQL paper
 Differences from OGBench's script (they do not change the data distribution): every episode
 has its own seed (derived from ``seed``, the split and the episode index), so the files do
 not depend on the number of worker processes; the validation file comes from its own seed
-stream instead of the episodes after the training ones.
+stream instead of the episodes after the training ones; random actions are drawn uniformly
+from the seeded ``np.random`` stream (OGBench's ``action_space`` is rebuilt, unseeded, at each access).
 
 Command line::
 
