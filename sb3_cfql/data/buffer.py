@@ -115,7 +115,8 @@ class OfflineReplayBuffer(BaseBuffer):
         self.storage_device = storage_device
         for store in (self._observations, self._next_observations):
             for key, array in store.items():
-                store[key] = th.as_tensor(np.asarray(array), device=storage_device)
+                host = array if isinstance(array, np.ndarray) else np.asarray(array[:])  # lazy arrays: one full read
+                store[key] = th.as_tensor(host, device=storage_device)
         self._episode_starts_t = th.as_tensor(self.episode_starts, device=storage_device)
 
     def add(self, *args, **kwargs) -> None:
