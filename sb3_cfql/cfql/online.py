@@ -1,12 +1,293 @@
-"""Offline-to-online fine-tuning (placeholder: the online phase is not implemented yet)."""
+"""Offline-to-online fine-tuning of :class:`~sb3_cfql.CFQL` (``spec/ALGORITHM.md`` item 10).
+
+``model.learn(N)`` trains offline; ``model.learn_online(T, objective=...)`` then runs SB3's own
+off-policy loop (``OffPolicyAlgorithm.learn``: ``collect_rollouts`` + ``train``), so ``train_freq``,
+``gradient_steps``, ``learning_starts``, callbacks and the ``rollout/`` statistics behave as for SAC/TD3.
+
+The online transitions go to an SB3 ``ReplayBuffer`` (``self.replay_buffer``, the buffer that
+``save_replay_buffer`` / ``load_replay_buffer`` handle); the offline data stays in
+``self.offline_buffer``. The objectives:
+
+- ``"fql"``: the paper's switch (the reference's online phase): no discriminator loss and
+  ``q = mean_k Q_k``. Batches are drawn uniformly from the union of the offline and online transitions,
+  as the FQL reference does by keeping the offline data in its replay buffer;
+- ``"causal"``: keep CFQL's objective, on the same union;
+- ``"balanced"``: half of each batch from the offline data with the CFQL objective, half from the online
+  buffer with the FQL objective (the reference's ``balanced_sampling``, with the paper's objectives).
+"""
 
 from __future__ import annotations
 
+import contextlib
+import io
+import pathlib
+from typing import Any, Iterator, List, Optional, Tuple, TypeVar, Union
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer
+from stable_baselines3.common.type_aliases import MaybeCallback
+
+SelfOnline = TypeVar("SelfOnline", bound="OnlineMixin")
+
+#: The online objectives accepted by :meth:`OnlineMixin.learn_online`.
+ONLINE_OBJECTIVES = ("fql", "causal", "balanced")
+
 
 class OnlineMixin:
-    """Online fine-tuning methods of :class:`~sb3_cfql.CFQL`."""
+    """Online fine-tuning methods of :class:`~sb3_cfql.CFQL` (it comes first in the MRO, before
+    ``OffPolicyAlgorithm``, so its overrides of SB3's hooks apply to CFQL).
 
-    online_objective = None
+    State kept on the model (and saved with it): ``online_objective`` (``None`` while offline) and
+    ``online_start_timesteps`` (``num_timesteps`` when the online phase began: ``learning_starts``
+    counts from there).
+    """
+
+    online_objective: Optional[str] = None
+    online_start_timesteps: int = 0
+    _online_learning: bool = False  # True only inside learn_online (not saved)
+
+    # ------------------------------------------------------------------------------------- API
+    def learn_online(
+        self: SelfOnline,
+        total_timesteps: int,
+        objective: Optional[str] = None,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str = "CFQL",
+        reset_num_timesteps: bool = False,
+        progress_bar: bool = False,
+    ) -> SelfOnline:
+        """Fine-tune online in ``self.env`` with SB3's off-policy loop.
+
+        Each step acts with the one-step policy (stochastic: fresh noise, rescaled to the env's bounds),
+        stores the transition (action in [-1, 1], ``dones = 1`` only on termination: a time-limit
+        truncation still bootstraps) in the online replay buffer, and takes ``gradient_steps`` updates every
+        ``train_freq`` steps once ``learning_starts`` online steps have been collected. The
+        discriminator coefficient stays where the offline schedule ended (it matters for "causal" and
+        "balanced" only).
+
+        :param total_timesteps: number of environment steps (summed over the envs of a VecEnv)
+        :param objective: "fql" (the paper's switch: no discriminator, mean Q, batches from offline and
+            online data together), "causal" (CFQL's objective on the same batches) or "balanced" (half
+            offline with CFQL, half online with FQL). ``None`` keeps the objective of the current online
+            phase (e.g. after ``CFQL.load``), "fql" when there is none
+        :param callback: SB3 callback(s) called at every environment step
+        :param log_interval: dump the logs every this many episodes
+        :param tb_log_name: name of the run for tensorboard; the default continues the offline run's
+            folder when ``reset_num_timesteps=False``
+        :param reset_num_timesteps: reset the step counter (``False``, the default, continues the offline
+            count so that both phases share one x-axis)
+        :param progress_bar: display a progress bar (tqdm and rich)
+        :return: the trained model
+        """
+        objective = self._check_objective(objective)
+        if self.env is None:
+            raise ValueError("learn_online needs an environment: pass env= to the model or call model.set_env(env)")
+        self._setup_offline_data()
+        self._setup_online_buffer()
+        if reset_num_timesteps:
+            self.online_start_timesteps = 0
+        elif self.online_objective is None:  # a new online phase begins here
+            self.online_start_timesteps = self.num_timesteps
+        self.online_objective = objective
+        self._online_learning = True
+        try:
+            # SB3's OffPolicyAlgorithm.learn (CFQL.learn is the offline loop and is skipped on purpose).
+            super().learn(  # type: ignore[misc]
+                total_timesteps,
+                callback=callback,
+                log_interval=log_interval,
+                tb_log_name=tb_log_name,
+                reset_num_timesteps=reset_num_timesteps,
+                progress_bar=progress_bar,
+            )
+        finally:
+            self._online_learning = False
+        return self
+
+    def _check_objective(self, objective: Optional[str]) -> str:
+        if objective is None:
+            objective = self.online_objective or "fql"
+        if objective not in ONLINE_OBJECTIVES:
+            raise ValueError(f"unknown online objective {objective!r}; expected one of {', '.join(map(repr, ONLINE_OBJECTIVES))}")
+        if objective in ("causal", "balanced") and not (self.causal and self.policy.discriminator is not None):
+            raise ValueError(
+                f"objective {objective!r} needs the CFQL objective (causal=True, with a discriminator); "
+                "this model is FQL: use objective='fql'"
+            )
+        return objective
+
+    # ------------------------------------------------------------------------------- buffers
+    def _setup_online_buffer(self) -> None:
+        """Create the online replay buffer (or check the one loaded with ``load_replay_buffer``)."""
+        if self.replay_buffer is not None:
+            buffer = self.replay_buffer
+            if buffer.n_envs != self.n_envs:
+                raise ValueError(
+                    f"the online replay buffer was filled with {buffer.n_envs} env(s) but the env has {self.n_envs}; "
+                    "use the same number of envs or start a new buffer (model.replay_buffer = None)"
+                )
+            if buffer.observation_space != self.observation_space or buffer.action_space != self.action_space:
+                raise ValueError(
+                    f"the online replay buffer's spaces ({buffer.observation_space}, {buffer.action_space}) differ from "
+                    f"the model's ({self.observation_space}, {self.action_space})"
+                )
+            return
+        buffer_class = self.replay_buffer_class
+        if buffer_class is None:
+            buffer_class = DictReplayBuffer if isinstance(self.observation_space, spaces.Dict) else ReplayBuffer
+        kwargs = dict(self.replay_buffer_kwargs)
+        # Truncation by a time limit is not a terminal: sampled dones are ``done * (1 - timeout)``.
+        kwargs.setdefault("handle_timeout_termination", True)
+        self.replay_buffer = buffer_class(
+            self.buffer_size,
+            self.observation_space,
+            self.action_space,
+            device=self.device,
+            n_envs=self.n_envs,
+            optimize_memory_usage=False,
+            **kwargs,
+        )
+
+    def online_size(self) -> int:
+        """:return: the number of transitions in the online replay buffer (all envs together)"""
+        if self.replay_buffer is None:
+            return 0
+        return self.replay_buffer.size() * self.replay_buffer.n_envs
+
+    def _sample_offline(self, n: int):
+        return self.offline_buffer.sample(n, env=self._vec_normalize_env)
+
+    def _sample_online(self, n: int):
+        return self.replay_buffer.sample(n, env=self._vec_normalize_env)
+
+    def sample_union(self, batch_size: int):
+        """A batch drawn uniformly from all offline and online transitions together (offline rows first).
+
+        The number of online rows is ``Binomial(batch_size, n_online / (n_offline + n_online))``, which is
+        exactly uniform sampling with replacement over the union.
+
+        :param batch_size: number of transitions
+        :return: the batch
+        """
+        n_offline, n_online = self.offline_buffer.size(), self.online_size()
+        k_online = int(np.random.binomial(batch_size, n_online / (n_offline + n_online)))
+        parts = []
+        if batch_size - k_online > 0:
+            parts.append(self._sample_offline(batch_size - k_online))
+        if k_online > 0:
+            parts.append(self._sample_online(k_online))
+        return parts[0] if len(parts) == 1 else concat_samples(*parts)
+
+    def sample_balanced(self, batch_size: int) -> Tuple[Any, th.Tensor]:
+        """Half a batch from the offline data, half from the online buffer, and the matching ``causal_mask``.
+
+        :param batch_size: number of transitions (``batch_size // 2`` offline rows first, then the online ones)
+        :return: the batch and the per-row mask (1.0 offline: CFQL objective; 0.0 online: FQL objective)
+        """
+        if batch_size < 2:
+            raise ValueError(f"the balanced objective needs batch_size >= 2, got {batch_size}")
+        if self.online_size() == 0:
+            raise RuntimeError("the balanced objective samples the online buffer, which is still empty")
+        n_offline = batch_size // 2
+        n_online = batch_size - n_offline
+        batch = concat_samples(self._sample_offline(n_offline), self._sample_online(n_online))
+        mask = th.cat([th.ones(n_offline, device=self.device), th.zeros(n_online, device=self.device)])
+        return batch, mask
+
+    # -------------------------------------------------------------------------------- training
+    @contextlib.contextmanager
+    def _objective_scope(self, objective: str) -> Iterator[None]:
+        """Within the scope, ``compute_losses`` follows ``objective`` ("fql": no discriminator, mean Q)."""
+        if objective != "fql":
+            yield
+            return
+        causal = self.causal
+        self.causal = False
+        try:
+            yield
+        finally:
+            self.causal = causal
 
     def train_online(self, gradient_steps: int, batch_size: int = 256) -> None:
-        raise NotImplementedError("online fine-tuning is not implemented yet")
+        """``gradient_steps`` online updates (called by ``CFQL.train`` while ``online_objective`` is set).
+
+        :param gradient_steps: number of updates
+        :param batch_size: minibatch size
+        """
+        if self.num_timesteps - self.online_start_timesteps <= self.learning_starts:
+            return  # SB3 gates on the absolute count; online, learning_starts counts from the phase start
+        objective = self.online_objective
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        for _ in range(gradient_steps):
+            if objective == "balanced":
+                batch, causal_mask = self.sample_balanced(batch_size)
+                losses = self._update(batch, causal_mask=causal_mask)
+            else:
+                batch = self.sample_union(batch_size)
+                with self._objective_scope(objective):
+                    losses = self._update(batch)
+            self._n_updates += 1
+            self._accumulate_logs(losses)
+
+    # ----------------------------------------------------------------------- SB3 hooks (online)
+    def _setup_learn(self, total_timesteps: int, callback: MaybeCallback = None, reset_num_timesteps: bool = True,
+                     tb_log_name: str = "run", progress_bar: bool = False):
+        if not self._online_learning:
+            self.online_objective = None  # the offline ``learn`` trains with the offline objective again
+        return super()._setup_learn(total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar)  # type: ignore[misc]
+
+    def _sample_action(self, learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> Tuple[np.ndarray, np.ndarray]:
+        if self._online_learning:
+            learning_starts = learning_starts + self.online_start_timesteps  # random warm-up counts from the phase start
+        return super()._sample_action(learning_starts, action_noise, n_envs)  # type: ignore[misc]
+
+    def dump_logs(self) -> None:
+        """SB3's rollout/time logs plus, online, the means of the train/ losses since the last dump."""
+        if self.online_objective is not None:
+            self._record_logs()
+            self.logger.record("train/online_objective", self.online_objective, exclude="tensorboard")
+            self.logger.record("train/online_transitions", self.online_size())
+        super().dump_logs()  # type: ignore[misc]
+
+    def _excluded_save_params(self) -> List[str]:
+        return super()._excluded_save_params() + ["_online_learning"]  # type: ignore[misc]
+
+    def save_replay_buffer(self, path: Union[str, pathlib.Path, io.BufferedIOBase]) -> None:
+        """Save the ONLINE replay buffer (the offline data stays in its files) as a pickle.
+
+        :param path: the file (created with its folders if needed)
+        """
+        if self.replay_buffer is None:
+            raise ValueError("there is no online replay buffer yet: it is created by learn_online")
+        super().save_replay_buffer(path)  # type: ignore[misc]
+
+    def load_replay_buffer(self, path: Union[str, pathlib.Path, io.BufferedIOBase], truncate_last_traj: bool = True) -> None:
+        """Load an online replay buffer saved by :meth:`save_replay_buffer`; ``learn_online`` continues filling it.
+
+        :param path: the pickle file
+        :param truncate_last_traj: see SB3 (``HerReplayBuffer`` only)
+        """
+        super().load_replay_buffer(path, truncate_last_traj)  # type: ignore[misc]
+        self._setup_online_buffer()  # checks its n_envs and spaces against the model's
+
+
+def concat_samples(first: Any, second: Any) -> Any:
+    """Concatenate two SB3 sample tuples row-wise (``first`` rows first); ``second`` is cast to ``first``'s dtypes.
+
+    :param first: ``ReplayBufferSamples`` or ``DictReplayBufferSamples``
+    :param second: a sample tuple of the same type
+    :return: the concatenated tuple
+    """
+
+    def cat(a: Any, b: Any) -> Any:
+        if a is None or b is None:
+            return None
+        if isinstance(a, dict):
+            return {key: cat(a[key], b[key]) for key in a}
+        return th.cat([a, b.to(device=a.device, dtype=a.dtype)], dim=0)
+
+    return type(first)(*(cat(a, b) for a, b in zip(first, second)))
