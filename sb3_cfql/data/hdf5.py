@@ -472,61 +472,72 @@ def load_h5_dataset(
     success_timing: str = "post",
     env: Any = None,
     lazy: Optional[bool] = None,
+    split: str = "train",
+    keep_info: bool = False,
 ) -> OfflineDataset:
     """Load an HDF5 dataset file: OGBench layout (from :func:`convert_npz_to_h5`) or D4RL layout.
 
     OGBench layout (``observations, actions, terminals, qpos, ...`` with no ``timeouts`` or
     ``next_observations``) goes through ``ogbench_dataset_from_arrays`` with single-task rewards
     and masks for ``env_name``; D4RL layout (``observations, actions, rewards, terminals,
-    timeouts`` and optional ``next_observations``) goes through the generic loader.
+    timeouts`` and optional ``next_observations``) goes through
+    :func:`sb3_cfql.data.generic.load_offline_dataset`.
 
-    :param path: the ``.h5`` file; a missing ``NAME-val.h5`` is looked up as such (no fallback)
-    :param env_name: OGBench env name (with task) for the rewards; ``None`` reads the name from
-        the file's attributes (``env_name``) when present
+    :param path: the train ``NAME.h5`` file
+    :param env_name: OGBench single-task name defining the rewards; ``None`` infers it from an
+        OGBench-like file name (this file's or the npz it was converted from: default task)
     :param success_timing: ``"post"`` (papers, ogbench 1.1) or ``"pre"`` (ogbench >= 1.2)
-    :param env: optional env, used to validate spaces (and required for D4RL action bounds)
-    :param lazy: keep observations on disk (:class:`LazyH5Array`); ``None``: only for frames
+    :param env: optional env, used to validate spaces (and for D4RL action bounds)
+    :param lazy: keep observations on disk (:class:`LazyH5Array`); ``None``: only frames
         (``ndim >= 3``), states are read into RAM
+    :param split: ``"train"`` reads ``path``, ``"val"`` reads ``NAME-val.h5`` next to it
+    :param keep_info: keep ``qpos`` / ``button_states`` in ``dataset.info`` (OGBench layout)
     :return: the dataset
     """
-    path = Path(path)
+    if split not in ("train", "val"):
+        raise ValueError(f"split must be 'train' or 'val', got {split!r}")
+    path = Path(os.path.expanduser(str(path)))
+    if split == "val" and not path.stem.endswith("-val"):
+        path = val_path_for(path)
     if not path.is_file():
-        raise DatasetError(f"{path}: no such file (expected an HDF5 dataset)")
+        raise DatasetError(f"{path}: no such file (expected an HDF5 dataset; convert an npz with "
+                           "`python -m sb3_cfql.data.hdf5 convert NAME.npz`)")
     try:
         h5 = h5py.File(path, "r")
     except OSError as exc:
         raise DatasetError(f"{path}: not a readable HDF5 file: {exc}") from exc
     with h5:
         keys = set(h5.keys())
-        attrs = dict(h5.attrs)
+        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in h5.attrs.items()}
         arrays: Dict[str, Any] = {}
         for key in keys:
             if not isinstance(h5[key], h5py.Dataset):
-                continue  # groups (e.g. D4RL's infos/ or metadata/) are not used
+                continue  # groups (D4RL's infos/, metadata/) are not used
             dset = h5[key]
             keep_lazy = key in ("observations", "next_observations") and (
                 lazy if lazy is not None else dset.ndim >= 3
             )
-            arrays[key] = LazyH5Array(path, key) if keep_lazy else dset[()]
+            arrays[key] = None if keep_lazy else dset[()]
+    for key, value in arrays.items():
+        if value is None:
+            arrays[key] = LazyH5Array(path, key)
     if "observations" not in arrays:
         raise DatasetError(f"{path}: missing key 'observations' (keys found: {sorted(keys)})")
     if _is_d4rl_layout(keys, attrs):
         from sb3_cfql.data.generic import load_offline_dataset
 
-        dataset = load_offline_dataset(arrays, env=env, source=str(path))
-    else:
-        from sb3_cfql.data.ogbench_data import ogbench_dataset_from_arrays
+        return load_offline_dataset(arrays, env=env, source_name=str(path))
 
-        name = env_name if env_name is not None else attrs.get("env_name")
-        if name is None:
-            raise DatasetError(
-                f"{path}: OGBench-layout file without an env name; pass env_name= "
-                "(e.g. 'cube-single-play-singletask-task2-v0')"
-            )
-        dataset = ogbench_dataset_from_arrays(
-            arrays, str(name), str(path), env=env, success_timing=success_timing
-        )
-    return dataset
+    from sb3_cfql.data.ogbench_data import _dataset_name_from_file, ogbench_dataset_from_arrays
+
+    name = env_name
+    if name is None:
+        name = _dataset_name_from_file(path)
+    if name is None and "source_name" in attrs:
+        name = _dataset_name_from_file(Path(str(attrs["source_name"])))
+    return ogbench_dataset_from_arrays(
+        arrays, name, str(path), env=env, success_timing=success_timing, keep_info=keep_info
+    )
 
 
 # ----------------------------------------------------------------------------------------------
