@@ -68,7 +68,7 @@ def _open_source(source: Source, name: str) -> Dict[str, Any]:
                     return {key: h5[key][()] for key in h5.keys() if isinstance(h5[key], h5py.Dataset)}
             except OSError as exc:
                 raise DatasetError(f"{path}: not a readable HDF5 file: {exc}") from exc
-        if path.exists() or os.sep in str(source):
+        if path.exists():  # Minari ids look like paths ("D4RL/door/human-v2") but are not files
             raise DatasetError(f"{path}: unsupported file type {suffix!r}; expected .npz, .h5 or .hdf5")
         return minari_to_arrays(_load_minari(str(source)), name)
     if hasattr(source, "iterate_episodes"):
@@ -91,14 +91,14 @@ def minari_to_arrays(dataset: Any, name: str = "<minari>") -> Dict[str, np.ndarr
     """Convert a Minari dataset (anything with ``iterate_episodes()``) to compact arrays.
 
     Each episode of ``T`` steps has ``T + 1`` observations; they become ``T + 1`` rows, the last one
-    with a zero action and marked as the episode end (a timeout, or a terminal when the episode
-    terminated), so next observations are read by index.
+    with a zero action and marked as the episode end (``timeouts``), so next observations are read
+    by index; a terminated episode gets ``masks = 0`` on its last transition.
 
     :param dataset: the Minari dataset
     :param name: description used in error messages
-    :return: arrays with ``observations, actions, rewards, terminals, timeouts``
+    :return: arrays with ``observations, actions, rewards, masks, timeouts``
     """
-    obs, acts, rews, terms, touts = [], [], [], [], []
+    obs, acts, rews, masks, touts = [], [], [], [], []
     for episode in dataset.iterate_episodes():
         o = np.asarray(episode.observations)
         a = np.asarray(episode.actions)
@@ -109,13 +109,12 @@ def minari_to_arrays(dataset: Any, name: str = "<minari>") -> Dict[str, np.ndarr
         obs.append(o)
         acts.append(np.concatenate([a, np.zeros((1, *a.shape[1:]), a.dtype)]))
         rews.append(np.concatenate([np.asarray(episode.rewards, np.float32), [0.0]]))
-        term = np.zeros(steps + 1, np.float32)
+        mask = np.ones(steps + 1, np.float32)
+        if steps and terminated:
+            mask[steps - 1] = 0.0  # the transition into the final observation reaches a terminal state
         tout = np.zeros(steps + 1, np.float32)
-        # The transition into the last observation is the terminal (or cut) one: row steps - 1.
-        if steps:
-            (term if terminated else tout)[steps - 1] = 1.0
-        tout[steps] = 1.0  # the padding row ends the episode; it starts no transition
-        terms.append(term)
+        tout[steps] = 1.0  # the final observation ends the episode: it starts no transition
+        masks.append(mask)
         touts.append(tout)
     if not obs:
         raise DatasetError(f"{name}: no episodes")
@@ -123,7 +122,7 @@ def minari_to_arrays(dataset: Any, name: str = "<minari>") -> Dict[str, np.ndarr
         "observations": np.concatenate(obs),
         "actions": np.concatenate(acts),
         "rewards": np.concatenate(rews),
-        "terminals": np.concatenate(terms),
+        "masks": np.concatenate(masks),
         "timeouts": np.concatenate(touts),
     }
 
