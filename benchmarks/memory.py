@@ -80,8 +80,25 @@ def load_npz(path: Path, env):
     return load_ogbench_dataset(path, env=env, env_name=DATASET_NAME)
 
 
-WRITERS: Dict[str, Callable[[Path, int], Path]] = {"npz": write_npz}
-LOADERS: Dict[str, Callable[[Path, object], object]] = {"npz": load_npz}
+def write_h5(path: Path, n_frames: int, seed: int = 0) -> Path:
+    """Write the npz, then convert it (streaming) to an uncompressed chunked ``.h5`` and delete the npz."""
+    from sb3_cfql.data.hdf5 import convert_npz_to_h5
+
+    npz = write_npz(path, n_frames, seed)
+    h5 = convert_npz_to_h5(npz)
+    npz.unlink()
+    return h5
+
+
+def load_h5(path: Path, env):
+    """Load with the HDF5 loader: frames stay on disk (``LazyH5Array``), small keys are read into RAM."""
+    from sb3_cfql.data.hdf5 import load_h5_dataset
+
+    return load_h5_dataset(path, env=env, env_name=DATASET_NAME)
+
+
+WRITERS: Dict[str, Callable[[Path, int], Path]] = {"npz": write_npz, "h5": write_h5}
+LOADERS: Dict[str, Callable[[Path, object], object]] = {"npz": load_npz, "h5": load_h5}
 
 
 def _peak_rss_bytes() -> int:
