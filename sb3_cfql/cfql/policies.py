@@ -11,6 +11,11 @@ Four networks, as in the reference (``spec/ALGORITHM.md``, Architecture), each w
 
 Actions live in [-1, 1] inside the networks; ``predict`` rescales them to the env's bounds
 (SB3's ``squash_output`` convention).
+
+Image observations reach the encoders as SB3 lays them out: uint8, channel-first, ``(B, 3 * k, H, W)``
+for ``k`` stacked frames (oldest frame first), both from ``OfflineReplayBuffer`` and from a
+``FrameStackChannels`` env behind SB3's ``VecTransposeImage``. The IMPALA encoders divide by 255
+themselves; any other extractor (e.g. SB3's ``NatureCNN``) gets SB3's usual ``/ 255`` preprocessing.
 """
 
 from __future__ import annotations
@@ -27,22 +32,40 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
 from sb3_cfql.common.networks import MLP, EnsembleMLP
+from sb3_cfql.common.torch_layers import ImpalaCombinedExtractor, ImpalaEncoder
 
 NET_NAMES = ("critic", "flow", "actor", "discriminator")
 
+#: Extractors that divide uint8 images by 255 themselves (SB3 must not scale their input again).
+SELF_SCALING_EXTRACTORS = (ImpalaEncoder, ImpalaCombinedExtractor)
+
 
 class EncodedNet(nn.Module):
-    """An encoder followed by a head that takes ``[enc(s), *extra_inputs]``."""
+    """An encoder followed by a head that takes ``[enc(s), *extra_inputs]``.
 
-    def __init__(self, encoder: BaseFeaturesExtractor, head: nn.Module, observation_space: spaces.Space):
+    :param encoder: the network's own features extractor
+    :param head: the MLP (or ensemble) on ``[enc(s), *extra_inputs]``
+    :param observation_space: the policy's observation space (for SB3's ``preprocess_obs``)
+    :param normalize_images: divide images by 255 before the encoder; ignored (never scaled twice) for
+        extractors in ``SELF_SCALING_EXTRACTORS``
+    """
+
+    def __init__(
+        self,
+        encoder: BaseFeaturesExtractor,
+        head: nn.Module,
+        observation_space: spaces.Space,
+        normalize_images: bool = True,
+    ):
         super().__init__()
         self.encoder = encoder
         self.head = head
         self.observation_space = observation_space
+        self.normalize_images = bool(normalize_images) and not isinstance(encoder, SELF_SCALING_EXTRACTORS)
 
     def encode(self, obs: PyTorchObs) -> th.Tensor:
-        # Images stay in [0, 255] here: the pixel encoders divide by 255 themselves.
-        return self.encoder(preprocess_obs(obs, self.observation_space, normalize_images=False))
+        """``enc(s)``: SB3's preprocessing (float cast, one-hot, optional ``/ 255``), then the encoder."""
+        return self.encoder(preprocess_obs(obs, self.observation_space, normalize_images=self.normalize_images))
 
     def forward_features(self, features: th.Tensor, *inputs: th.Tensor, **kwargs: Any) -> th.Tensor:
         return self.head(th.cat([features, *inputs], dim=-1), **kwargs)
@@ -75,10 +98,13 @@ class CFQLPolicy(BasePolicy):
         target critic) unless ``share_features_extractor``
     :param features_extractor_kwargs: its keyword arguments
     :param share_features_extractor: one encoder for all networks. Cheaper (one encoder pass instead of
-        four); the shared encoder is then trained by the sum of the critic, BC flow, distillation, actor Q
-        and discriminator losses, which the reference never does (each encoder there sees only its
-        network's loss).
-    :param normalize_images: kept for SB3 compatibility; images are divided by 255 inside the encoders
+        four); the shared encoder is then trained by the sum of the critic, BC flow, distillation,
+        discriminator and actor Q losses (the Q term through the one-step actor's input; the critic's
+        features are read detached there), which the reference never does (each encoder there sees only
+        its network's loss). The target critic keeps its own Polyak copy of the shared encoder.
+    :param normalize_images: divide images by 255 before an encoder that does not do it itself (SB3's
+        ``NatureCNN``, ``CombinedExtractor``); the IMPALA encoders always scale their uint8 input, so for them
+        this flag changes nothing
     :param optimizer_class: optimizer (reference: Adam, default betas/eps, no weight decay)
     :param optimizer_kwargs: its keyword arguments
     """
@@ -140,19 +166,21 @@ class CFQLPolicy(BasePolicy):
 
         act = self.action_dim
         obs_space = self.observation_space
+        scale = self.normalize_images
         enc = encoder()
         self.critic = CriticEnsemble(
             enc,
             EnsembleMLP(self.n_critics, enc.features_dim + act, arch["critic"], 1, layer_norm=self.critic_layer_norm),
             obs_space,
+            scale,
         )
         enc = encoder()
         self.flow = EncodedNet(
-            enc, MLP(enc.features_dim + act + 1, arch["flow"], act, layer_norm=self.actor_layer_norm), obs_space
+            enc, MLP(enc.features_dim + act + 1, arch["flow"], act, layer_norm=self.actor_layer_norm), obs_space, scale
         )
         enc = encoder()
         self.actor = EncodedNet(
-            enc, MLP(enc.features_dim + act, arch["actor"], act, layer_norm=self.actor_layer_norm), obs_space
+            enc, MLP(enc.features_dim + act, arch["actor"], act, layer_norm=self.actor_layer_norm), obs_space, scale
         )
         self.discriminator: Optional[EncodedNet] = None
         if self.causal:
@@ -161,6 +189,7 @@ class CFQLPolicy(BasePolicy):
                 enc,
                 MLP(enc.features_dim + act, arch["discriminator"], 1, layer_norm=self.discriminator_layer_norm),
                 obs_space,
+                scale,
             )
         # The target critic copies the critic with its encoder (a shared encoder is copied too).
         self.critic_target = copy.deepcopy(self.critic)
@@ -241,20 +270,29 @@ MlpPolicy = CFQLPolicy
 
 
 class CnnPolicy(CFQLPolicy):
-    """CFQL policy for image observations: one IMPALA-small encoder per network (see ``CFQLPolicy``)."""
+    """CFQL policy for image observations: one IMPALA-small encoder per network, as the reference.
+
+    Observations are uint8 channel-first frame stacks ``(3 * k, H, W)`` (``(9, 64, 64)`` for OGBench with
+    the reference's 3 frames). The critic, BC flow, one-step actor and discriminator each own an encoder
+    trained by that network's loss only; the target critic holds a Polyak copy of the critic's. Takes the
+    arguments of :class:`CFQLPolicy` (``features_extractor_kwargs=dict(features_dim=...)`` sizes the
+    encoders' dense layer, 512 by default).
+    """
 
     def __init__(self, observation_space: spaces.Space, action_space: spaces.Box, lr_schedule: Schedule, **kwargs):
-        from sb3_cfql.common.torch_layers import ImpalaEncoder
-
         kwargs.setdefault("features_extractor_class", ImpalaEncoder)
         super().__init__(observation_space, action_space, lr_schedule, **kwargs)
 
 
 class MultiInputPolicy(CFQLPolicy):
-    """CFQL policy for ``Dict`` observations: image keys through an IMPALA encoder, vectors concatenated."""
+    """CFQL policy for ``Dict`` observations (e.g. ``{"pixels": frames, "proprio": vector}``).
+
+    Each network's encoder is an :class:`~sb3_cfql.common.torch_layers.ImpalaCombinedExtractor`: an IMPALA
+    encoder per image key (uint8 channel-first, frames stacked on channels), vector keys flattened, all
+    concatenated. Stack image keys in the env with ``FrameStackChannels(env, k, keys=[...])``; the offline
+    buffer stacks the same keys by index. Takes the arguments of :class:`CFQLPolicy`.
+    """
 
     def __init__(self, observation_space: spaces.Space, action_space: spaces.Box, lr_schedule: Schedule, **kwargs):
-        from sb3_cfql.common.torch_layers import ImpalaCombinedExtractor
-
         kwargs.setdefault("features_extractor_class", ImpalaCombinedExtractor)
         super().__init__(observation_space, action_space, lr_schedule, **kwargs)
