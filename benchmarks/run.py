@@ -1,0 +1,310 @@
+"""Train one algorithm on one OGBench task for one or more seeds, rl-zoo style.
+
+Usage::
+
+    python -m benchmarks.run --algo cfql --env cube-single-singletask-task2-v0 --seeds 2 \\
+        [--conf cpu] [--n-timesteps N] [--log-folder logs] [--device auto] [--smoke]
+
+Each seed writes ``<log-folder>/<algo>/<env>_<seed>/``:
+
+- ``evaluations.npz``: SB3 ``EvalCallback`` format (``timesteps``, ``results``, ``ep_lengths``, ``successes``),
+  stochastic evaluation on ``sb3_cfql.make_vec_env`` with the dataset's confounder;
+- ``<env>.zip``: the trained model; ``<env>/config.yml`` (hyperparameters used) and ``<env>/args.yml``
+  (command line), as rl-zoo writes them;
+- ``progress.csv`` and ``log.txt``: SB3's logger output (training losses, updates/s, evaluations);
+- ``result.json``: written last and atomically; its presence marks the run complete, and a run folder
+  that has one is skipped (``--force`` reruns it). A folder without it (an interrupted run) is cleared
+  and the run starts again.
+
+The dataset (OGBench's name for the env's family) is generated on demand when missing, see
+:func:`benchmarks.common.dataset_spec`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import shutil
+import sys
+import time
+import warnings
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco
+
+import yaml  # noqa: E402
+
+# OGBench declares float64 observation bounds; gymnasium warns on every env made. Not ours to fix.
+warnings.filterwarnings("ignore", message=".*precision lowered by casting to float32.*")
+
+from benchmarks.common import (  # noqa: E402
+    ALGO_NAMES,
+    EVALUATIONS_FILE,
+    RESULT_FILE,
+    SMOKE_OVERRIDES,
+    algo_kwargs,
+    confounder_label,
+    dataset_spec,
+    ensure_dataset,
+    is_complete,
+    load_hyperparams,
+    make_confounder,
+    parse_policy_kwargs,
+    run_dir,
+    split_env_key,
+    validate_hyperparams,
+    write_json_atomic,
+    write_yaml,
+)
+
+
+def parse_overrides(items: Optional[Sequence[str]]) -> Dict[str, Any]:
+    """``["batch_size=64", "policy_kwargs=dict(net_arch=[64])"]`` -> a dict (values read as YAML)."""
+    out: Dict[str, Any] = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise SystemExit(f"--hyperparams expects key=value, got {item!r}")
+        out[key.strip()] = yaml.safe_load(value)
+    return out
+
+
+def resolve_config(
+    algo: str,
+    env_key: str,
+    conf: Optional[str] = None,
+    n_timesteps: Optional[int] = None,
+    smoke: bool = False,
+    overrides: Optional[Dict[str, Any]] = None,
+) -> Dict[str, Any]:
+    """The hyperparameters of a run: the file's entry, then ``--smoke``, then ``--hyperparams``, then
+    ``--n-timesteps``."""
+    cfg = load_hyperparams(algo, env_key, conf)
+    if smoke:
+        cfg.update({k: (dict(v) if isinstance(v, dict) else v) for k, v in SMOKE_OVERRIDES.items()})
+    if overrides:
+        validate_hyperparams(overrides, "--hyperparams")
+        cfg.update(overrides)
+        if "policy_kwargs" in overrides:
+            cfg["policy_kwargs"] = parse_policy_kwargs(overrides["policy_kwargs"], "--hyperparams")
+    if n_timesteps is not None:
+        cfg["n_timesteps"] = int(n_timesteps)
+    cfg["n_timesteps"] = int(float(cfg["n_timesteps"]))
+    return cfg
+
+
+def _eval_callback_class():
+    from stable_baselines3.common.callbacks import EvalCallback
+
+    class BenchmarkEvalCallback(EvalCallback):
+        """SB3's ``EvalCallback`` that also evaluates at the last step (when the budget is not a multiple
+        of ``eval_freq``) and measures the time spent evaluating."""
+
+        eval_time_s = 0.0
+
+        def _on_step(self) -> bool:
+            start = time.perf_counter()
+            evaluating = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
+            keep_going = super()._on_step()
+            if evaluating:
+                self.eval_time_s += time.perf_counter() - start
+            return keep_going
+
+        def _on_training_end(self) -> None:
+            if not self.evaluations_timesteps or self.evaluations_timesteps[-1] != self.num_timesteps:
+                # EvalCallback evaluates when n_calls is a multiple of eval_freq; 0 is one.
+                n_calls, self.n_calls = self.n_calls, 0
+                self._on_step()
+                self.n_calls = n_calls
+
+    return BenchmarkEvalCallback
+
+
+def run_one(
+    algo: str,
+    env_key: str,
+    seed: int,
+    conf: Optional[str] = None,
+    log_folder: str = "logs",
+    n_timesteps: Optional[int] = None,
+    device: str = "auto",
+    smoke: bool = False,
+    overrides: Optional[Dict[str, Any]] = None,
+    data_dir: Optional[str] = None,
+    num_threads: Optional[int] = 1,
+    data_workers: int = 2,
+    force: bool = False,
+    quiet: bool = False,
+    args: Optional[Dict[str, Any]] = None,
+) -> Dict[str, Any]:
+    """Train and evaluate one seed; returns the ``result.json`` content (read back when already complete)."""
+    import json
+
+    algo = algo.lower()
+    if algo not in ALGO_NAMES:
+        raise SystemExit(f"unknown algo {algo!r}: expected one of {ALGO_NAMES}")
+    folder = run_dir(log_folder, algo, env_key, seed)
+    if is_complete(folder) and not force:
+        print(f"[benchmarks] {folder}: complete, skipped", flush=True)
+        with open(folder / RESULT_FILE) as f:
+            return {**json.load(f), "skipped": True}
+
+    cfg = resolve_config(algo, env_key, conf, n_timesteps, smoke, overrides)
+    env_id, tag = split_env_key(env_key)
+    spec = dataset_spec(env_id, cfg, data_dir)
+    dataset_path = ensure_dataset(spec, workers=data_workers, progress=not quiet)
+
+    if folder.exists():  # an interrupted (or forced) run: start it again from nothing
+        shutil.rmtree(folder)
+    (folder / env_key).mkdir(parents=True)
+    write_yaml(folder / env_key / "config.yml", cfg)
+    write_yaml(folder / env_key / "args.yml", args or dict(algo=algo, env=env_key, seed=seed, conf=conf))
+
+    import torch as th
+
+    if num_threads:
+        th.set_num_threads(int(num_threads))
+    import sb3_cfql
+    from stable_baselines3.common.logger import configure
+
+    confounder = make_confounder(cfg["confounder"])
+    frame_stack = cfg.get("frame_stack")
+    env_kwargs = dict(cfg.get("eval_env_kwargs") or {})
+    train_env = sb3_cfql.make_env(env_id, confounder=confounder, frame_stack=frame_stack, **env_kwargs)
+    eval_env = sb3_cfql.make_vec_env(
+        env_id,
+        n_envs=max(1, min(int(cfg["n_eval_envs"]), int(cfg["n_eval_episodes"]))),
+        seed=10_000 + int(seed),
+        confounder=confounder,
+        frame_stack=frame_stack,
+        **env_kwargs,
+    )
+    algo_class = {"cfql": sb3_cfql.CFQL, "fql": sb3_cfql.FQL}[algo]
+    model = algo_class(
+        cfg["policy"],
+        train_env,
+        dataset=dataset_path,
+        confounder=confounder,
+        policy_kwargs=cfg["policy_kwargs"],
+        seed=int(seed),
+        device=device,
+        verbose=0 if quiet else 1,
+        **{k: v for k, v in algo_kwargs(cfg).items() if k != "confounder"},
+    )
+    model.set_logger(configure(str(folder), ["csv", "log"] if quiet else ["stdout", "csv", "log"]))
+    callback = _eval_callback_class()(
+        eval_env,
+        n_eval_episodes=int(cfg["n_eval_episodes"]),
+        eval_freq=int(cfg["eval_freq"]),
+        log_path=str(folder),
+        deterministic=False,  # the reference evaluates its flow policies with sampled noise
+        verbose=0 if quiet else 1,
+    )
+    start = time.perf_counter()
+    model.learn(cfg["n_timesteps"], callback=callback, log_interval=int(cfg["log_interval"]))
+    wall = time.perf_counter() - start
+    model.save(folder / f"{env_key}.zip")
+    eval_env.close()
+    train_env.close()
+
+    result = _result(algo, env_key, env_id, tag, seed, cfg, folder, wall, callback.eval_time_s, model, dataset_path)
+    write_json_atomic(folder / RESULT_FILE, result)  # last: marks the run complete
+    print(
+        f"[benchmarks] {folder}: success {100 * result['final_success_rate']:.1f}% at step "
+        f"{result['final_eval_timestep']}, {result['updates_per_s']:.1f} updates/s, {wall:.0f} s",
+        flush=True,
+    )
+    return result
+
+
+def _result(algo, env_key, env_id, tag, seed, cfg, folder, wall, eval_time, model, dataset_path) -> Dict[str, Any]:
+    import numpy as np
+    import stable_baselines3
+    import torch as th
+
+    import sb3_cfql
+
+    with np.load(folder / EVALUATIONS_FILE) as data:
+        timesteps = data["timesteps"]
+        results = data["results"]
+        successes = data["successes"] if "successes" in data.files else np.full_like(results, np.nan)
+    train_time = max(wall - eval_time, 1e-9)
+    return dict(
+        algo=algo,
+        env=env_key,
+        env_id=env_id,
+        tag=tag,
+        seed=int(seed),
+        n_timesteps=int(cfg["n_timesteps"]),
+        final_eval_timestep=int(timesteps[-1]),
+        final_success_rate=float(np.mean(successes[-1])),
+        final_return_mean=float(np.mean(results[-1])),
+        best_success_rate=float(np.max(np.mean(successes, axis=1))),
+        n_eval_episodes=int(cfg["n_eval_episodes"]),
+        wall_time_s=float(wall),
+        eval_time_s=float(eval_time),
+        updates_per_s=float(model.num_timesteps / train_time),
+        device=str(model.device),
+        torch_threads=int(th.get_num_threads()),
+        alpha=float(model.alpha),
+        confounder=confounder_label(cfg["confounder"]),
+        dataset=str(dataset_path),
+        versions=dict(sb3_cfql=sb3_cfql.__version__, stable_baselines3=stable_baselines3.__version__, torch=th.__version__,
+                      python=platform.python_version()),
+        host=platform.node(),
+        finished_at=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m benchmarks.run", description=__doc__.split("\n")[0])
+    p.add_argument("--algo", required=True, choices=ALGO_NAMES)
+    p.add_argument("--env", required=True, help="env id (a key of the hyperparameter file, optionally with @tag)")
+    p.add_argument("--seeds", type=int, default=1, help="number of seeds (run folders <env>_<seed>)")
+    p.add_argument("--first-seed", type=int, default=1, help="first seed (default 1, as rl-zoo's first run id)")
+    p.add_argument("--conf", default=None, help="configuration name (hyperparams/<algo>_<conf>.yml) or a .yml path")
+    p.add_argument("--n-timesteps", type=int, default=None, help="override the number of updates")
+    p.add_argument("--log-folder", default="logs")
+    p.add_argument("--device", default="auto")
+    p.add_argument("--smoke", action="store_true", help="a few hundred updates, tiny networks, tiny generated dataset")
+    p.add_argument("--hyperparams", nargs="*", default=None, metavar="KEY=VALUE", help="override entries (YAML values)")
+    p.add_argument("--data-dir", default=None, help="dataset folder (default $OGBENCH_DATA_DIR or ~/.ogbench/data)")
+    p.add_argument("--data-workers", type=int, default=2, help="worker processes when a dataset is generated")
+    p.add_argument("--num-threads", type=int, default=1, help="torch threads (0: leave torch's default)")
+    p.add_argument("--force", action="store_true", help="rerun seeds whose result.json exists")
+    p.add_argument("--quiet", action="store_true", help="no stdout log table (log.txt and progress.csv are kept)")
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> List[Dict[str, Any]]:
+    args = build_parser().parse_args(argv)
+    overrides = parse_overrides(args.hyperparams)
+    results = []
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
+        results.append(
+            run_one(
+                args.algo,
+                args.env,
+                seed,
+                conf=args.conf,
+                log_folder=args.log_folder,
+                n_timesteps=args.n_timesteps,
+                device=args.device,
+                smoke=args.smoke,
+                overrides=overrides,
+                data_dir=args.data_dir,
+                num_threads=args.num_threads or None,
+                data_workers=args.data_workers,
+                force=args.force,
+                quiet=args.quiet,
+                args={**vars(args), "seed": seed, "argv": list(argv) if argv is not None else sys.argv[1:]},
+            )
+        )
+    return results
+
+
+if __name__ == "__main__":
+    main()
