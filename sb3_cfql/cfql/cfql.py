@@ -195,7 +195,9 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
         self.confounder = confounder
         self.storage_device = storage_device
         self.check_finite = check_finite
-        image_obs = _has_image_obs(self.observation_space)
+        # (CFQL.load builds the object without an env; the saved values then replace these.)
+        space = getattr(self, "observation_space", None)
+        image_obs = space is not None and _has_image_obs(space)
         self.frame_stack = int(frame_stack if frame_stack is not None else (3 if image_obs else 1))
         self.p_aug = float(p_aug if p_aug is not None else (0.5 if image_obs else 0.0))
         self.offline_steps = 0  # gradient steps taken on offline data (drives the disc_coef schedule)
@@ -211,8 +213,8 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
     def _setup_model(self) -> None:
         self._setup_lr_schedule()
         self.set_random_seed(self.seed)
-        self.policy_kwargs.setdefault("n_critics", self.n_critics)
-        self.policy_kwargs.setdefault("causal", self.causal)
+        # A private copy: the caller's dict must not learn our keys.
+        self.policy_kwargs = dict(self.policy_kwargs, n_critics=self.n_critics, causal=self.causal)
         self.policy = self.policy_class(self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs)
         self.policy = self.policy.to(self.device)
         self._convert_train_freq()
@@ -227,6 +229,10 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
             "val_buffer",
             "_log_sums",
         ]
+
+    def _get_torch_save_params(self) -> Tuple[list[str], list[str]]:
+        # The optimizer (Adam moments) is saved too, so a loaded model trains on exactly.
+        return ["policy", "policy.optimizer"], []
 
     def set_dataset(self, dataset: Any, val_dataset: Any = None) -> None:
         """Use this offline data for the next ``learn`` (e.g. after ``CFQL.load``, which keeps no data)."""
@@ -413,8 +419,8 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
         if self.check_finite and not bool(th.isfinite(total)):
             bad = [k for k, v in losses.items() if not bool(th.isfinite(v).all())]
             raise NonFiniteLossError(
-                f"non-finite loss at step {self.num_timesteps} (offline step {self.offline_steps}): "
-                f"{', '.join(bad)} = {', '.join(f'{float(losses[k]):.4g}' for k in bad)}. "
+                f"non-finite loss at step {self.num_timesteps + 1} (update {self._n_updates + 1}): "
+                f"{', '.join(bad)} = {', '.join(f'{float(losses[k].detach()):.4g}' for k in bad)}. "
                 "Training stopped before the optimizer step; the parameters and saved checkpoints are unchanged."
             )
         optimizer = self.policy.optimizer
