@@ -1,0 +1,176 @@
+"""Run a grid of benchmark runs (algos x envs x seeds) as Ray tasks, resumably.
+
+Usage::
+
+    python -m benchmarks.sweep --algos cfql fql --envs cube-single-singletask-task2-v0 --seeds 2 \\
+        [--conf cpu] [--log-folder logs] [--address auto|ray://HOST:10001] [--num-cpus N] [--smoke]
+
+``--envs`` defaults to every key of the first algorithm's hyperparameter file (``--conf cpu``: the CPU suite).
+Each task is one :func:`benchmarks.run.run_one` call in a fresh Ray worker process (``max_calls=1``) and
+writes its own run folder. A run whose ``result.json`` exists is skipped, so an interrupted sweep started
+again only redoes the runs that had not finished (their partial folders are cleared and restarted).
+Datasets are generated once, in this process, before any task starts (no two tasks write the same file).
+
+Ray: local by default (``ray.init`` starts a cluster with ``--num-cpus`` CPUs on this machine); ``--address
+auto`` joins a running cluster, ``--address ray://HOST:10001`` a remote one through Ray Client (the code
+is shipped as the job's working dir; the log and data folders must be on storage all nodes share).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from benchmarks.common import (  # noqa: E402
+    ALGO_NAMES,
+    dataset_spec,
+    ensure_dataset,
+    hyperparams_path,
+    is_complete,
+    read_hyperparams_file,
+    run_dir,
+    split_env_key,
+)
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+def plan_runs(
+    algos: Sequence[str], envs: Sequence[str], seeds: Sequence[int], log_folder: str, force: bool = False
+) -> List[Dict[str, Any]]:
+    """The grid, in order, each run with its folder and whether it is already complete (skipped)."""
+    runs = []
+    for env_key in envs:
+        for algo in algos:
+            for seed in seeds:
+                folder = run_dir(log_folder, algo, env_key, seed)
+                runs.append(dict(algo=algo, env=env_key, seed=int(seed), folder=str(folder),
+                                 done=is_complete(folder) and not force))
+    return runs
+
+
+def prepare_datasets(
+    runs: Sequence[Dict[str, Any]],
+    conf: Optional[str],
+    smoke: bool,
+    overrides: Optional[Dict[str, Any]],
+    data_dir: Optional[str],
+    workers: int,
+) -> List[str]:
+    """Generate the missing datasets of the pending runs, once each, before any task starts."""
+    from benchmarks.run import resolve_config
+
+    done: Dict[str, Dict[str, Any]] = {}
+    for run in runs:
+        if run["done"]:
+            continue
+        cfg = resolve_config(run["algo"], run["env"], conf, None, smoke, overrides)
+        spec = dataset_spec(split_env_key(run["env"])[0], cfg, data_dir)
+        done.setdefault(spec["path"], spec)
+    return [ensure_dataset(spec, workers=workers) for spec in done.values()]
+
+
+def _ray_task(kwargs: Dict[str, Any]) -> Dict[str, Any]:
+    from benchmarks.run import run_one
+
+    return run_one(**kwargs)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m benchmarks.sweep", description=__doc__.split("\n")[0])
+    p.add_argument("--algos", nargs="+", default=list(ALGO_NAMES), choices=ALGO_NAMES)
+    p.add_argument("--envs", nargs="+", default=None, help="env keys (default: every key of the hyperparameter file)")
+    p.add_argument("--seeds", type=int, default=2, help="number of seeds per (algo, env)")
+    p.add_argument("--first-seed", type=int, default=1)
+    p.add_argument("--conf", default=None, help="configuration name (hyperparams/<algo>_<conf>.yml) or a .yml path")
+    p.add_argument("--log-folder", default="logs")
+    p.add_argument("--n-timesteps", type=int, default=None)
+    p.add_argument("--smoke", action="store_true")
+    p.add_argument("--hyperparams", nargs="*", default=None, metavar="KEY=VALUE")
+    p.add_argument("--data-dir", default=None)
+    p.add_argument("--device", default="auto")
+    p.add_argument("--address", default=None, help="Ray address: none (local Ray), 'auto', or 'ray://HOST:PORT'")
+    p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray cluster (default: all)")
+    p.add_argument("--cpus-per-run", type=float, default=1.0, help="Ray num_cpus of each task")
+    p.add_argument("--gpus-per-run", type=float, default=0.0, help="Ray num_gpus of each task (e.g. 0.25)")
+    p.add_argument("--num-threads", type=int, default=1, help="torch threads inside each run")
+    p.add_argument("--data-workers", type=int, default=None, help="processes generating datasets (default: --num-cpus or 2)")
+    p.add_argument("--force", action="store_true", help="rerun complete runs too")
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = build_parser().parse_args(argv)
+    from benchmarks.run import parse_overrides
+
+    overrides = parse_overrides(args.hyperparams)
+    envs = args.envs or list(read_hyperparams_file(hyperparams_path(args.algos[0], args.conf)))
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    runs = plan_runs(args.algos, envs, seeds, args.log_folder, args.force)
+    pending = [r for r in runs if not r["done"]]
+    print(f"[sweep] {len(runs)} runs: {len(runs) - len(pending)} complete (skipped), {len(pending)} to run", flush=True)
+    for r in runs:
+        if r["done"]:
+            print(f"[sweep]   skip {r['folder']}", flush=True)
+    if not pending:
+        return 0
+    start = time.perf_counter()
+    prepare_datasets(pending, args.conf, args.smoke, overrides, args.data_dir, args.data_workers or args.num_cpus or 2)
+
+    import ray
+
+    local = args.address in (None, "", "local")
+    env_vars = {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    if local:
+        env_vars["PYTHONPATH"] = os.pathsep.join(p for p in (str(REPO_ROOT), os.environ.get("PYTHONPATH", "")) if p)
+        runtime_env: Dict[str, Any] = {"env_vars": env_vars}
+    else:  # ship the code to the cluster; data and logs must be on shared storage
+        runtime_env = {"env_vars": env_vars, "working_dir": str(REPO_ROOT),
+                       "excludes": [".git", ".venv", "logs", "results", "*.npz", "*.zip", "*.h5"]}
+    ray.init(
+        address=None if local else args.address,
+        num_cpus=args.num_cpus if local else None,
+        include_dashboard=False,
+        runtime_env=runtime_env,
+        log_to_driver=True,
+    )
+    task = ray.remote(max_calls=1, max_retries=0)(_ray_task).options(
+        num_cpus=args.cpus_per_run, num_gpus=args.gpus_per_run
+    )
+    log_folder = os.path.abspath(args.log_folder)
+    data_dir = os.path.abspath(os.path.expanduser(args.data_dir)) if args.data_dir else None
+    refs = {}
+    for r in pending:
+        kwargs = dict(algo=r["algo"], env_key=r["env"], seed=r["seed"], conf=args.conf, log_folder=log_folder,
+                      n_timesteps=args.n_timesteps, device=args.device, smoke=args.smoke, overrides=overrides,
+                      data_dir=data_dir, num_threads=args.num_threads or None, data_workers=1,
+                      force=args.force, quiet=True,
+                      args=dict(sweep=list(argv) if argv is not None else sys.argv[1:], seed=r["seed"]))
+        refs[task.remote(kwargs)] = r
+    failures = []
+    try:
+        remaining = list(refs)
+        while remaining:
+            ready, remaining = ray.wait(remaining, num_returns=1)
+            r = refs[ready[0]]
+            try:
+                res = ray.get(ready[0])
+                print(f"[sweep] done {r['folder']}: success {100 * res['final_success_rate']:.1f}% "
+                      f"({len(refs) - len(remaining)}/{len(refs)}, {time.perf_counter() - start:.0f} s)", flush=True)
+            except Exception as e:  # one failed run does not stop the others
+                failures.append((r, e))
+                print(f"[sweep] FAILED {r['folder']}: {type(e).__name__}: {e}", flush=True)
+    finally:
+        ray.shutdown()
+    print(f"[sweep] finished in {time.perf_counter() - start:.0f} s; {len(failures)} failed", flush=True)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
