@@ -27,6 +27,7 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.type_aliases import MaybeCallback
 
 SelfOnline = TypeVar("SelfOnline", bound="OnlineMixin")
@@ -234,8 +235,14 @@ class OnlineMixin:
             self._accumulate_logs(losses)
 
     # ----------------------------------------------------------------------- SB3 hooks (online)
-    def _setup_learn(self, total_timesteps: int, callback: MaybeCallback = None, reset_num_timesteps: bool = True,
-                     tb_log_name: str = "run", progress_bar: bool = False):
+    def _setup_learn(
+        self,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        reset_num_timesteps: bool = True,
+        tb_log_name: str = "run",
+        progress_bar: bool = False,
+    ) -> Tuple[int, BaseCallback]:
         if not self._online_learning:
             self.online_objective = None  # the offline ``learn`` trains with the offline objective again
         return super()._setup_learn(total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar)  # type: ignore[misc]
@@ -248,7 +255,8 @@ class OnlineMixin:
     def dump_logs(self) -> None:
         """SB3's rollout/time logs plus, online, the means of the train/ losses since the last dump."""
         if self.online_objective is not None:
-            self._record_logs()
+            with self._objective_scope(self.online_objective):  # validation losses follow the objective
+                self._record_logs()
             self.logger.record("train/online_objective", self.online_objective, exclude="tensorboard")
             self.logger.record("train/online_transitions", self.online_size())
         super().dump_logs()  # type: ignore[misc]
