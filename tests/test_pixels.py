@@ -247,7 +247,7 @@ def test_shared_encoder_is_one_module_trained_by_every_loss_with_its_own_target_
     assert any(not th.equal(target_before[k], v) for k, v in policy.critic_target.encoder.state_dict().items())
 
     model.save(tmp_path / "shared.zip")
-    loaded = CFQL.load(tmp_path / "shared.zip", env=model.env)
+    loaded = CFQL.load(tmp_path / "shared.zip")
     assert all(getattr(loaded.policy, n).encoder is loaded.policy.critic.encoder for n in ENCODED_NETS)
     obs = model.env.reset()
     np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
@@ -349,8 +349,9 @@ def _check_trains_saves_loads(model, tmp_path, cls):
     assert all(bool(th.isfinite(v).all()) for v in losses.values()), losses
 
     model.save(tmp_path / "model.zip")
-    loaded = cls.load(tmp_path / "model.zip", env=model.env, device="cpu")
+    loaded = cls.load(tmp_path / "model.zip", device="cpu")
     assert type(loaded.policy.actor.encoder) is type(policy.actor.encoder)
+    assert (loaded.frame_stack, loaded.p_aug, loaded.observation_space) == (3, model.p_aug, model.observation_space)
     for k, v in policy.state_dict().items():
         assert th.equal(v, loaded.policy.state_dict()[k]), k
     obs = model.env.reset()
