@@ -11,6 +11,7 @@ from stable_baselines3.common.logger import configure
 
 import sb3_cfql
 from sb3_cfql.data.dataset import OfflineDataset
+from sb3_cfql.data.resolve import load_any
 from tests.helpers import make_ogbench_npz
 
 th.set_num_threads(1)
@@ -35,8 +36,15 @@ def env():
     env.close()
 
 
+@pytest.fixture(scope="module")
+def offline(state_data):
+    """The train and validation splits of ``state_data``, relabelled for task 1 once (loading takes seconds)."""
+    return load_any(str(state_data), ENV_ID)
+
+
 def state_model(data, env, **kwargs):
-    return sb3_cfql.CFQL("MlpPolicy", env, dataset=str(data), **{**SMALL, **kwargs})
+    train, val = data
+    return sb3_cfql.CFQL("MlpPolicy", env, dataset=train, val_dataset=val, **{**SMALL, **kwargs})
 
 
 def read_progress(folder):
@@ -50,8 +58,8 @@ def column(rows, key):
 
 # ------------------------------------------------------------------------------ the three objectives
 @pytest.mark.parametrize("objective", ["fql", "causal", "balanced"])
-def test_offline_then_online_fills_buffer_trains_and_logs(objective, state_data, env, tmp_path):
-    model = state_model(state_data, env)
+def test_offline_then_online_fills_buffer_trains_and_logs(objective, offline, env, tmp_path):
+    model = state_model(offline, env)
     model.learn(100)
     model.set_logger(configure(str(tmp_path), ["csv"]))
     model.learn_online(300, objective=objective, log_interval=2)
@@ -74,8 +82,8 @@ def test_offline_then_online_fills_buffer_trains_and_logs(objective, state_data,
     assert (len(column(rows, "train/disc_loss")) == 3) == (objective != "fql")
 
 
-def test_fql_objective_leaves_the_discriminator_untouched(state_data, env):
-    model = state_model(state_data, env)
+def test_fql_objective_leaves_the_discriminator_untouched(offline, env):
+    model = state_model(offline, env)
     model.learn(20)
     before = {k: v.clone() for k, v in model.policy.discriminator.state_dict().items()}
     actor_before = [p.clone() for p in model.policy.actor.parameters()]
@@ -88,8 +96,8 @@ def test_fql_objective_leaves_the_discriminator_untouched(state_data, env):
     assert any(not th.equal(before[k], v) for k, v in model.policy.discriminator.state_dict().items())
 
 
-def test_union_batches_draw_online_rows_in_proportion_to_the_buffer_sizes(state_data, env, monkeypatch):
-    model = state_model(state_data, env)
+def test_union_batches_draw_online_rows_in_proportion_to_the_buffer_sizes(offline, env, monkeypatch):
+    model = state_model(offline, env)
     model.learn(5)
     model.learn_online(120, objective="fql")
     n_off, n_on = model.offline_buffer.size(), model.online_size()
@@ -105,8 +113,8 @@ def test_union_batches_draw_online_rows_in_proportion_to_the_buffer_sizes(state_
     assert abs(fraction - expected) < 0.03, (fraction, expected)
 
 
-def test_balanced_batch_is_offline_half_with_cfql_then_online_half_with_fql(state_data, env, monkeypatch):
-    model = state_model(state_data, env, batch_size=16)
+def test_balanced_batch_is_offline_half_with_cfql_then_online_half_with_fql(offline, env, monkeypatch):
+    model = state_model(offline, env, batch_size=16)
     model.learn(10)
     model.learn_online(10, objective="balanced")
     drawn, updates, loss_masks = [], [], []
@@ -150,8 +158,8 @@ def test_balanced_batch_is_offline_half_with_cfql_then_online_half_with_fql(stat
         assert all((online_obs == row).all(dim=1).any() for row in batch.observations[8:])
 
 
-def test_learning_starts_counts_from_the_start_of_the_online_phase(state_data, env, monkeypatch):
-    model = state_model(state_data, env, learning_starts=20)
+def test_learning_starts_counts_from_the_start_of_the_online_phase(offline, env, monkeypatch):
+    model = state_model(offline, env, learning_starts=20)
     model.learn(50)
     calls = []
     predict = model.predict
@@ -162,22 +170,22 @@ def test_learning_starts_counts_from_the_start_of_the_online_phase(state_data, e
     assert model._n_updates == 50 + 10
 
 
-def test_unknown_objective_names_the_valid_ones(state_data, env):
-    model = state_model(state_data, env)
+def test_unknown_objective_names_the_valid_ones(offline, env):
+    model = state_model(offline, env)
     with pytest.raises(ValueError, match="'fql', 'causal', 'balanced'"):
         model.learn_online(10, objective="online")
 
 
-def test_fql_model_accepts_only_the_fql_objective(state_data, env):
-    model = sb3_cfql.FQL("MlpPolicy", env, dataset=str(state_data), **SMALL)
+def test_fql_model_accepts_only_the_fql_objective(offline, env):
+    model = sb3_cfql.FQL("MlpPolicy", env, dataset=offline[0], **SMALL)
     with pytest.raises(ValueError, match="objective='fql'"):
         model.learn_online(10, objective="balanced")
     model.learn_online(10)
     assert model.online_objective == "fql" and model.online_size() == 10
 
 
-def test_offline_learn_after_online_returns_to_the_offline_objective(state_data, env):
-    model = state_model(state_data, env)
+def test_offline_learn_after_online_returns_to_the_offline_objective(offline, env):
+    model = state_model(offline, env)
     model.learn_online(10)
     model.learn(10, reset_num_timesteps=False)
     assert model.online_objective is None
@@ -244,8 +252,8 @@ def test_termination_stores_mask_zero_and_time_limit_truncation_does_not(termina
 
 
 # ------------------------------------------------------------------------------- save / load / VecEnv
-def test_save_load_then_continue_online(state_data, env, tmp_path, monkeypatch):
-    model = state_model(state_data, env)
+def test_save_load_then_continue_online(offline, state_data, env, tmp_path, monkeypatch):
+    model = state_model(offline, env)
     model.learn(50)
     model.learn_online(60, objective="balanced")
     model.save(tmp_path / "model")
@@ -262,8 +270,8 @@ def test_save_load_then_continue_online(state_data, env, tmp_path, monkeypatch):
     assert loaded.offline_buffer.size() == model.offline_buffer.size()
 
 
-def test_online_replay_buffer_saves_and_loads(state_data, env, tmp_path):
-    model = state_model(state_data, env)
+def test_online_replay_buffer_saves_and_loads(offline, env, tmp_path):
+    model = state_model(offline, env)
     with pytest.raises(ValueError, match="learn_online"):
         model.save_replay_buffer(tmp_path / "buffer.pkl")
     model.learn_online(30)
@@ -271,7 +279,7 @@ def test_online_replay_buffer_saves_and_loads(state_data, env, tmp_path):
     model.save(tmp_path / "model")
 
     loaded = sb3_cfql.CFQL.load(tmp_path / "model", env=env)
-    loaded.set_dataset(str(state_data))
+    loaded.set_dataset(*offline)
     loaded.load_replay_buffer(tmp_path / "buffer.pkl")
     assert loaded.online_size() == 30
     np.testing.assert_array_equal(loaded.replay_buffer.observations[:30], model.replay_buffer.observations[:30])
@@ -279,9 +287,9 @@ def test_online_replay_buffer_saves_and_loads(state_data, env, tmp_path):
     assert loaded.online_size() == 40 and loaded.num_timesteps == 40
 
 
-def test_vec_env_of_two_envs(state_data, env, tmp_path):
+def test_vec_env_of_two_envs(offline, env, tmp_path):
     vec_env = sb3_cfql.make_vec_env(ENV_ID, n_envs=2, max_episode_steps=EPISODE)
-    model = state_model(state_data, vec_env)
+    model = state_model(offline, vec_env)
     model.learn(20)
     model.learn_online(100, objective="balanced")
     assert model.replay_buffer.n_envs == 2 and model.replay_buffer.pos == 50
