@@ -374,3 +374,10 @@ def test_non_finite_loss_stops_before_the_optimizer_step():
         model._update(bad)
     for key, value in model.policy.state_dict().items():
         assert th.equal(value, before[key]), key
+
+
+def test_balanced_mask_without_causal_rows_gives_finite_zero_discriminator_loss():
+    model = make_model()
+    losses = model.compute_losses(make_batch(), causal_mask=th.zeros(B))
+    assert float(losses["disc_loss"]) == 0.0
+    assert all(bool(th.isfinite(v)) for v in losses.values())

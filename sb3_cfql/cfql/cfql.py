@@ -376,10 +376,15 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
                 disc_loss = self.disc_loss(pos_logits, neg_logits)
                 losses["factual_weight"] = weight.mean()
             else:
-                q = th.where(causal_mask > 0.5, causal_q, mean_q)
                 sel = causal_mask > 0.5
-                disc_loss = self.disc_loss(pos_logits[sel], neg_logits[sel])
-                losses["factual_weight"] = weight[sel].mean()
+                q = th.where(sel, causal_q, mean_q)
+                # Only the causal rows train the discriminator (an empty selection gives a zero loss).
+                n_sel = sel.sum().clamp(min=1)
+                logits = th.cat([pos_logits, neg_logits])
+                labels = th.cat([th.ones_like(pos_logits), th.zeros_like(neg_logits)])
+                bce = F.binary_cross_entropy_with_logits(logits, labels, reduction="none")
+                disc_loss = (bce * th.cat([sel, sel]).to(bce.dtype)).sum() / (2 * n_sel)
+                losses["factual_weight"] = (weight * sel).sum() / n_sel
             losses["disc_loss"] = disc_loss
             losses["disc_accuracy"] = 0.5 * ((pos_logits > 0).float().mean() + (neg_logits < 0).float().mean())
         else:

@@ -1,0 +1,189 @@
+"""Training throughput of CFQL and FQL: updates/s, achieved GFLOP/s and the ratio to this machine's GEMM rate.
+
+    python -m benchmarks.throughput                       # state agents, CPU (and CUDA when present)
+    python -m benchmarks.throughput --pixels              # adds the pixel agent (IMPALA x 4 encoders)
+    python -m benchmarks.throughput --device cuda --pixels
+    python -m benchmarks.throughput --threads 2 --windows 7 --window-updates 20
+
+Each configuration runs full updates (``CFQL._update``: every loss, backward, Polyak, Adam) on random
+batches of the cube-single shapes (state: 28-dim observations, 5-dim actions; pixels: 3 stacked 64x64 RGB
+frames), after warm-up, and reports the median updates/s over several timed windows. FLOPs of one update
+are counted with ``torch.utils.flop_counter`` (matmuls and convolutions, forward and backward), and the
+GEMM reference is a ``256 x 512 x 512`` fp32 matmul timed in the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+from typing import Dict, List, Optional
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from stable_baselines3.common.type_aliases import ReplayBufferSamples
+from torch.utils.flop_counter import FlopCounterMode
+
+from sb3_cfql import CFQL, FQL
+
+OBS_DIM, ACT_DIM = 28, 5
+
+
+class _ShapeEnv(gym.Env):
+    """An env with the cube-single spaces (state or stacked pixels); never stepped."""
+
+    def __init__(self, pixels: bool):
+        if pixels:
+            self.observation_space = gym.spaces.Box(0, 255, (9, 64, 64), np.uint8)
+        else:
+            self.observation_space = gym.spaces.Box(-np.inf, np.inf, (OBS_DIM,), np.float32)
+        self.action_space = gym.spaces.Box(-1, 1, (ACT_DIM,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        return self.observation_space.sample(), {}
+
+    def step(self, action):
+        return self.observation_space.sample(), 0.0, False, False, {}
+
+
+def random_batches(n: int, batch_size: int, pixels: bool, device: th.device) -> List[ReplayBufferSamples]:
+    g = th.Generator().manual_seed(0)
+    out = []
+    for _ in range(n):
+        if pixels:
+            obs = th.randint(0, 256, (batch_size, 9, 64, 64), generator=g, dtype=th.uint8)
+            nxt = th.randint(0, 256, (batch_size, 9, 64, 64), generator=g, dtype=th.uint8)
+        else:
+            obs, nxt = th.randn(batch_size, OBS_DIM, generator=g), th.randn(batch_size, OBS_DIM, generator=g)
+        out.append(
+            ReplayBufferSamples(
+                observations=obs.to(device),
+                actions=(th.rand(batch_size, ACT_DIM, generator=g) * 2 - 1).to(device),
+                next_observations=nxt.to(device),
+                dones=(th.rand(batch_size, 1, generator=g) < 0.01).float().to(device),
+                rewards=-th.rand(batch_size, 1, generator=g).to(device),
+            )
+        )
+    return out
+
+
+def _sync(device: th.device) -> None:
+    if device.type == "cuda":
+        th.cuda.synchronize(device)
+
+
+def gemm_gflops(device: th.device, m: int = 256, k: int = 512, n: int = 512, seconds: float = 1.0) -> float:
+    """fp32 GEMM rate of this machine for the MLP layer shape, in GFLOP/s."""
+    a, b = th.randn(m, k, device=device), th.randn(k, n, device=device)
+    for _ in range(10):
+        a @ b
+    _sync(device)
+    count, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        for _ in range(20):
+            a @ b
+        count += 20
+    _sync(device)
+    return 2.0 * m * k * n * count / (time.perf_counter() - start) / 1e9
+
+
+def make_model(algo: str, net_arch: List[int], pixels: bool, batch_size: int, device: str, **kwargs) -> CFQL:
+    cls = CFQL if algo == "cfql" else FQL
+    policy = "CnnPolicy" if pixels else "MlpPolicy"
+    return cls(
+        policy,
+        _ShapeEnv(pixels),
+        policy_kwargs=dict(net_arch=net_arch),
+        batch_size=batch_size,
+        alpha=300.0,
+        frame_stack=3 if pixels else 1,
+        p_aug=0.5 if pixels else 0.0,
+        device=device,
+        seed=0,
+        **kwargs,
+    )
+
+
+def flops_per_update(model: CFQL, batch: ReplayBufferSamples) -> float:
+    counter = FlopCounterMode(display=False)
+    with counter:
+        model._update(batch)
+    return float(counter.get_total_flops())
+
+
+def measure(
+    algo: str,
+    net_arch: List[int],
+    batch_size: int,
+    pixels: bool,
+    device: th.device,
+    windows: int,
+    window_updates: int,
+    warmup: int,
+    **kwargs,
+) -> Dict[str, float]:
+    model = make_model(algo, net_arch, pixels, batch_size, str(device), **kwargs)
+    model.disc_decay_steps = 1_000_000
+    batches = random_batches(4, batch_size, pixels, device)
+    flops = flops_per_update(model, batches[0])
+    for i in range(warmup):
+        model._update(batches[i % len(batches)])
+    _sync(device)
+    rates = []
+    for _ in range(windows):
+        start = time.perf_counter()
+        for i in range(window_updates):
+            model._update(batches[i % len(batches)])
+        _sync(device)
+        rates.append(window_updates / (time.perf_counter() - start))
+    median = statistics.median(rates)
+    return dict(updates_per_s=median, min=min(rates), max=max(rates), gflop_per_update=flops / 1e9, gflops=median * flops / 1e9)
+
+
+def main(argv: Optional[List[str]] = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--device", nargs="*", default=None, help="devices (default: cpu, and cuda when present)")
+    parser.add_argument("--threads", type=int, default=None, help="torch.set_num_threads (default: torch's own)")
+    parser.add_argument("--pixels", action="store_true", help="also measure the pixel agent")
+    parser.add_argument("--state", action=argparse.BooleanOptionalAction, default=True, help="measure the state agents")
+    parser.add_argument("--windows", type=int, default=5, help="timed windows per configuration")
+    parser.add_argument("--window-updates", type=int, default=10, help="updates per timed window")
+    parser.add_argument("--warmup", type=int, default=5, help="untimed updates first")
+    parser.add_argument("--pixel-batches", type=int, nargs="*", default=[256, 32])
+    parser.add_argument("--algos", nargs="*", default=["fql", "cfql"], choices=["fql", "cfql"])
+    args = parser.parse_args(argv)
+
+    if args.threads:
+        th.set_num_threads(args.threads)
+    devices = args.device or (["cpu", "cuda"] if th.cuda.is_available() else ["cpu"])
+    print(f"torch {th.__version__}, threads {th.get_num_threads()}, cores {os.cpu_count()}")
+    state_configs = [("4x512", [512] * 4, 256), ("3x256", [256] * 3, 256), ("2x64", [64] * 2, 256)]
+    header = f"{'device':6} {'agent':6} {'algo':5} {'net':6} {'batch':>5} {'updates/s':>10} {'(min-max)':>15} {'GFLOP/upd':>9} {'GFLOP/s':>8} {'GEMM':>7} {'ratio':>6}"
+    for dev_name in devices:
+        device = th.device(dev_name)
+        gemm = gemm_gflops(device)
+        print(f"\n{dev_name}: fp32 GEMM 256x512x512 = {gemm:.0f} GFLOP/s")
+        print(header)
+        rows = []
+        if args.state:
+            rows += [("state", algo, name, arch, batch) for name, arch, batch in state_configs for algo in args.algos]
+        if args.pixels:
+            rows += [("pixels", algo, "4x512", [512] * 4, b) for b in args.pixel_batches for algo in args.algos]
+        for agent, algo, name, arch, batch in rows:
+            pixels = agent == "pixels"
+            windows = max(2, args.windows // 2) if pixels and device.type == "cpu" else args.windows
+            per_window = max(2, args.window_updates // 5) if pixels and device.type == "cpu" else args.window_updates
+            warmup = 2 if pixels and device.type == "cpu" else args.warmup
+            r = measure(algo, arch, batch, pixels, device, windows, per_window, warmup)
+            print(
+                f"{dev_name:6} {agent:6} {algo:5} {name:6} {batch:5d} {r['updates_per_s']:10.2f} "
+                f"{'(' + format(r['min'], '.2f') + '-' + format(r['max'], '.2f') + ')':>15} {r['gflop_per_update']:9.2f} "
+                f"{r['gflops']:8.1f} {gemm:7.0f} {r['gflops'] / gemm:6.2f}",
+                flush=True,
+            )
+
+
+if __name__ == "__main__":
+    main()
