@@ -1,12 +1,12 @@
 # CPU suite for FQL (python -m benchmarks.sweep --algos cfql fql --conf cpu --seeds 2).
 # Sized for about an hour on 2 CPU cores for the whole suite (2 algos x 4 variants x 2 seeds, plus
-# generating two 100-episode x 1001-row datasets): 3 x 256 networks, 8K updates per run (see
+# generating two 100-episode x 1001-row datasets): 3 x 256 networks, 6K updates per run (see
 # benchmarks/README.md for the measured speed). Learning is expected to be weak at this budget: the
 # JAX FQL reference shows it from about 30K updates on such data. Keys with "@tag" are variants of the
 # env before "@" (here: with a state confounder applied to the data and the evaluation env alike).
 
 cube-single-singletask-task2-v0:
-  n_timesteps: 8000
+  n_timesteps: 6000
   policy: MlpPolicy
   policy_kwargs: "dict(net_arch=[256, 256, 256])"
   alpha: 300
@@ -21,7 +21,7 @@ cube-single-singletask-task2-v0:
   n_eval_envs: 10
 
 cube-single-singletask-task2-v0@hide-orientation:
-  n_timesteps: 8000
+  n_timesteps: 6000
   policy: MlpPolicy
   policy_kwargs: "dict(net_arch=[256, 256, 256])"
   alpha: 300
@@ -37,7 +37,7 @@ cube-single-singletask-task2-v0@hide-orientation:
   confounder: cube-hide-orientation
 
 cube-double-singletask-task2-v0:
-  n_timesteps: 8000
+  n_timesteps: 6000
   policy: MlpPolicy
   policy_kwargs: "dict(net_arch=[256, 256, 256])"
   alpha: 300
@@ -52,7 +52,7 @@ cube-double-singletask-task2-v0:
   n_eval_envs: 10
 
 cube-double-singletask-task2-v0@hide-orientation:
-  n_timesteps: 8000
+  n_timesteps: 6000
   policy: MlpPolicy
   policy_kwargs: "dict(net_arch=[256, 256, 256])"
   alpha: 300
