@@ -470,3 +470,12 @@ def test_cnn_model_trains_on_a_generated_confounded_pixel_file(tmp_path):
     action, _ = model.predict(model.env.reset(), deterministic=True)
     assert action.shape == (1, 5) and np.isfinite(action).all()
     env.close()
+
+
+def test_a_dict_env_with_raw_frames_is_stacked_as_the_buffer_stacks():
+    model = CFQL("MultiInputPolicy", RandomImageEnv(size=16, proprio_dim=2), dataset=random_dataset(proprio_dim=2),
+                 batch_size=8, alpha=10.0, policy_kwargs=small(), seed=0)
+    assert model.observation_space["pixels"].shape == (9, 16, 16)
+    assert model.observation_space["proprio"].shape == (2,)
+    model.learn(1)
+    assert model.predict(model.env.reset(), deterministic=True)[0].shape == (1, 5)

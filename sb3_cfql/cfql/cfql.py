@@ -583,18 +583,24 @@ def _env_task_name(env: Any) -> Optional[str]:
 
 
 def _maybe_wrap_frame_stack(env: Any, policy: Any, frame_stack: Optional[int]) -> Any:
-    """Wrap a single env with raw RGB frames (H, W, 3) so that acting sees the same frame stacks as
-    training (an env already stacked, e.g. by ``sb3_cfql.make_env``, is left alone)."""
+    """Wrap a single env with raw RGB frames (H, W, 3), or a ``Dict`` env with such image keys, so that acting
+    sees the same frame stacks as training (an env already stacked, e.g. by ``sb3_cfql.make_env``, is left alone)."""
     import gymnasium as gym
 
     if isinstance(env, str) or not isinstance(env, gym.Env):
-        return env
-    space = env.observation_space
-    if not (isinstance(space, spaces.Box) and len(space.shape) == 3 and space.shape[-1] == 3):
         return env
     k = 3 if frame_stack is None else int(frame_stack)
     if k <= 1:
         return env
     from sb3_cfql.common.wrappers import FrameStackChannels
 
-    return FrameStackChannels(env, k)
+    space = env.observation_space
+    if isinstance(space, spaces.Dict):
+        raw_keys = [key for key, subspace in space.spaces.items() if _is_raw_rgb(subspace)]
+        return FrameStackChannels(env, k, keys=raw_keys) if raw_keys else env
+    return FrameStackChannels(env, k) if _is_raw_rgb(space) else env
+
+
+def _is_raw_rgb(space: spaces.Space) -> bool:
+    """A single channel-last RGB frame ``(H, W, 3)`` (not yet stacked)."""
+    return isinstance(space, spaces.Box) and len(space.shape) == 3 and space.shape[-1] == 3 and is_image_space(space)
