@@ -205,9 +205,11 @@ def test_discriminator_positives_are_flow_actions_and_negatives_are_detached_pol
     calls = _spy(model)
     model.compute_losses(make_batch())
     (_, flow_actions), = calls["flow"]
-    pos_in, neg_in = calls["disc"]
-    assert pos_in is flow_actions
-    assert not neg_in.requires_grad
+    mu = model.policy.actor(make_batch().observations, calls["actor"][-1])
+    (disc_in,) = calls["disc"]  # positives and negatives go through one batched pass
+    assert th.equal(disc_in[:B], flow_actions)
+    assert th.allclose(disc_in[B:], mu, atol=1e-6)
+    assert not disc_in.requires_grad
 
 
 def test_discriminator_loss_is_bce_with_flow_actions_labelled_one():

@@ -298,9 +298,12 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
         """Logits of ``D`` on the flow actions (positives) and on ``stopgrad(mu(s, z))`` (negatives) [5]."""
         disc = self.policy.discriminator
         assert disc is not None, "the discriminator exists only when causal=True"
-        pos = disc.forward_features(features, flow_actions).squeeze(-1)
-        neg = disc.forward_features(features, actor_actions.detach()).squeeze(-1)
-        return pos, neg
+        # Both sets in one forward pass of 2B rows (same parameters, larger matmuls, half the calls).
+        n = flow_actions.shape[0]
+        logits = disc.forward_features(
+            th.cat([features, features]), th.cat([flow_actions, actor_actions.detach()])
+        ).squeeze(-1)
+        return logits[:n], logits[n:]
 
     @staticmethod
     def disc_loss(pos_logits: th.Tensor, neg_logits: th.Tensor) -> th.Tensor:

@@ -106,7 +106,8 @@ class CFQLPolicy(BasePolicy):
         ``NatureCNN``, ``CombinedExtractor``); the IMPALA encoders always scale their uint8 input, so for them
         this flag changes nothing
     :param optimizer_class: optimizer (reference: Adam, default betas/eps, no weight decay)
-    :param optimizer_kwargs: its keyword arguments
+    :param optimizer_kwargs: its keyword arguments (Adam defaults to ``fused=True``: the same update in one
+        kernel; pass ``fused=False`` or ``foreach=...`` to choose another implementation)
     """
 
     def __init__(
@@ -198,7 +199,11 @@ class CFQLPolicy(BasePolicy):
         params = [p for name, p in self.named_parameters() if not name.startswith("critic_target.")]
         # A shared encoder appears under several names; one Adam state per tensor.
         unique = list({id(p): p for p in params}.values())
-        self.optimizer = self.optimizer_class(unique, lr=lr_schedule(1), **self.optimizer_kwargs)
+        optimizer_kwargs = dict(self.optimizer_kwargs)
+        if self.optimizer_class is th.optim.Adam and not {"fused", "foreach"} & set(optimizer_kwargs):
+            # The same Adam update in one fused kernel (measurably faster on CPU and CUDA).
+            optimizer_kwargs["fused"] = True
+        self.optimizer = self.optimizer_class(unique, lr=lr_schedule(1), **optimizer_kwargs)
 
     def _get_constructor_parameters(self) -> Dict[str, Any]:
         data = super()._get_constructor_parameters()
