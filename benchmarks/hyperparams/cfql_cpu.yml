@@ -1,12 +1,12 @@
 # CPU suite for CFQL (python -m benchmarks.sweep --algos cfql fql --conf cpu --seeds 2).
 # Sized for about an hour on 2 CPU cores for the whole suite (2 algos x 4 variants x 2 seeds, plus
-# generating two 100-episode x 1001-row datasets): 3 x 256 networks, 6K updates per run (see
+# generating two 100-episode x 1001-row datasets): 3 x 256 networks, 10K updates per cube-single run and 4K per cube-double run (see
 # benchmarks/README.md for the measured speed). Learning is expected to be weak at this budget: the
 # JAX FQL reference shows it from about 30K updates on such data. Keys with "@tag" are variants of the
 # env before "@" (here: with a state confounder applied to the data and the evaluation env alike).
 
 cube-single-singletask-task2-v0:
-  n_timesteps: 6000
+  n_timesteps: 10000
   policy: MlpPolicy
   policy_kwargs: "dict(net_arch=[256, 256, 256])"
   alpha: 300
@@ -17,12 +17,12 @@ cube-single-singletask-task2-v0:
   dataset_type: play
   dataset_episodes: 100
   dataset_episode_length: 1001
-  eval_freq: 2000
+  eval_freq: 2500
   n_eval_episodes: 20
   n_eval_envs: 10
 
 cube-single-singletask-task2-v0@hide-orientation:
-  n_timesteps: 6000
+  n_timesteps: 10000
   policy: MlpPolicy
   policy_kwargs: "dict(net_arch=[256, 256, 256])"
   alpha: 300
@@ -33,13 +33,13 @@ cube-single-singletask-task2-v0@hide-orientation:
   dataset_type: play
   dataset_episodes: 100
   dataset_episode_length: 1001
-  eval_freq: 2000
+  eval_freq: 2500
   n_eval_episodes: 20
   n_eval_envs: 10
   confounder: cube-hide-orientation
 
 cube-double-singletask-task2-v0:
-  n_timesteps: 6000
+  n_timesteps: 4000
   policy: MlpPolicy
   policy_kwargs: "dict(net_arch=[256, 256, 256])"
   alpha: 300
@@ -55,7 +55,7 @@ cube-double-singletask-task2-v0:
   n_eval_envs: 10
 
 cube-double-singletask-task2-v0@hide-orientation:
-  n_timesteps: 6000
+  n_timesteps: 4000
   policy: MlpPolicy
   policy_kwargs: "dict(net_arch=[256, 256, 256])"
   alpha: 300
