@@ -17,6 +17,7 @@ from __future__ import annotations
 import os
 import warnings
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any, Optional, Tuple
 
 import numpy as np
@@ -56,6 +57,15 @@ def _is_ogbench_npz(path: Path) -> bool:
         return "rewards" not in npz.files and "qpos" in npz.files
 
 
+def _h5_is_d4rl(path: Path) -> bool:
+    import h5py
+
+    from sb3_cfql.data.hdf5 import _is_d4rl_layout
+
+    with h5py.File(path, "r") as h5:
+        return _is_d4rl_layout(set(h5.keys()), dict(h5.attrs))
+
+
 def load_any(
     dataset: Any,
     task_name: Optional[str],
@@ -92,7 +102,14 @@ def load_any(
     if path.suffix in (".h5", ".hdf5"):
         from sb3_cfql.data.hdf5 import load_h5_dataset
 
+        # D4RL-layout files rescale their actions with the env's bounds; OGBench-layout files ignore it.
+        spaces_only = None
+        if observation_space is not None and action_space is not None:
+            spaces_only = SimpleNamespace(observation_space=observation_space, action_space=action_space)
+
         def load(p: Path) -> OfflineDataset:
+            if _h5_is_d4rl(p):
+                return load_h5_dataset(p, env=spaces_only)
             return load_h5_dataset(p, env_name=task_name, success_timing=success_timing)
 
     elif _is_ogbench_npz(path):
