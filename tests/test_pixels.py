@@ -479,3 +479,36 @@ def test_a_dict_env_with_raw_frames_is_stacked_as_the_buffer_stacks():
     assert model.observation_space["proprio"].shape == (2,)
     model.learn(1)
     assert model.predict(model.env.reset(), deterministic=True)[0].shape == (1, 5)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("confounder", [None, "pixel-lower-left"])
+def test_cnn_model_learns_a_few_hundred_steps_on_a_generated_pixel_file(tmp_path, confounder):
+    """A real rendered dataset from the scripted expert (2 x 40 frames): 300 updates fit it (lower BC flow
+    and distillation losses on fixed-seed batches), with and without a confounder. (With 80 frames the
+    held-out flow loss does not improve: too little data to generalise.)"""
+    from sb3_cfql.data.generate import generate_dataset
+
+    generate_dataset("cube-single", episodes=2, val_episodes=1, episode_length=40, pixels=True, seed=0,
+                     out_dir=str(tmp_path), progress=False, shadow_size=1024)
+    env = make_env(PIXEL_NAME, confounder=confounder)
+    model = CFQL("CnnPolicy", env, dataset=str(tmp_path / "visual-cube-single-play-v0.npz"), confounder=confounder,
+                 batch_size=16, policy_kwargs=small(), seed=0)
+
+    def fixed_batch_losses():
+        with th.no_grad():
+            th.manual_seed(123)
+            np.random.seed(123)
+            losses = [model.compute_losses(model.offline_buffer.sample(64)) for _ in range(4)]
+        return {k: float(np.mean([float(l[k]) for l in losses])) for k in ("bc_flow_loss", "distill_loss")}
+
+    model.learn(1)
+    before = fixed_batch_losses()
+    model.learn(300, reset_num_timesteps=False)
+    after = fixed_batch_losses()
+    assert after["bc_flow_loss"] < 0.8 * before["bc_flow_loss"], (before, after)
+    assert after["distill_loss"] < 0.5 * before["distill_loss"], (before, after)
+    model.save(tmp_path / "m.zip")
+    loaded = CFQL.load(tmp_path / "m.zip", env=env)
+    obs = model.env.reset()
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
