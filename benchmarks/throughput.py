@@ -4,6 +4,7 @@
     python -m benchmarks.throughput --pixels              # adds the pixel agent (IMPALA x 4 encoders)
     python -m benchmarks.throughput --device cuda --pixels
     python -m benchmarks.throughput --threads 2 --windows 7 --window-updates 20
+    python -m benchmarks.throughput --no-state --eval          # evaluation episodes/s over VecEnvs of N envs
 
 Each configuration runs full updates (``CFQL._update``: every loss, backward, Polyak, Adam) on random
 batches of the cube-single shapes (state: 28-dim observations, 5-dim actions; pixels: 3 stacked 64x64 RGB
@@ -153,6 +154,8 @@ def main(argv: Optional[List[str]] = None) -> None:
     parser.add_argument("--warmup", type=int, default=5, help="untimed updates first")
     parser.add_argument("--pixel-batches", type=int, nargs="*", default=[256, 32])
     parser.add_argument("--algos", nargs="*", default=["fql", "cfql"], choices=["fql", "cfql"])
+    parser.add_argument("--eval", action="store_true", help="also measure evaluation episodes/s (cube-single env)")
+    parser.add_argument("--eval-envs", type=int, nargs="*", default=[1, 4, 10])
     args = parser.parse_args(argv)
 
     if args.threads:
@@ -183,6 +186,26 @@ def main(argv: Optional[List[str]] = None) -> None:
                 f"{r['gflops']:8.1f} {gemm:7.0f} {r['gflops'] / gemm:6.2f}",
                 flush=True,
             )
+
+
+    if args.eval:
+        measure_evaluation(args.eval_envs, devices[0])
+
+
+def measure_evaluation(n_envs_list: List[int], device: str, episodes: int = 20) -> None:
+    """Episodes/s of ``sb3_cfql.evaluate`` (one batched policy call per step for all envs) on cube-single."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    import sb3_cfql
+
+    task = "cube-single-singletask-task1-v0"
+    model = make_model("cfql", [512] * 4, False, 256, device)  # cube-single spaces: 28-dim state, 5-dim action
+    print(f"\nevaluation: {task}, CFQL 4x512 policy, {episodes} episodes of 200 steps")
+    print(f"{'n_envs':>6} {'episodes/s':>10} {'env steps/s':>11}")
+    for n_envs in n_envs_list:
+        venv = sb3_cfql.make_vec_env(task, n_envs=n_envs)
+        result = sb3_cfql.evaluate(model, venv, n_eval_episodes=episodes, seed=0)
+        print(f"{n_envs:6d} {result['episodes_per_s']:10.2f} {result['episodes_per_s'] * result['length_mean']:11.0f}", flush=True)
+        venv.close()
 
 
 if __name__ == "__main__":
