@@ -37,7 +37,9 @@ def dataset_name_for_env(env_id: Optional[str], dataset_type: str = "play") -> s
     parts = env_id.split("-")
     if "singletask" not in parts:
         raise DatasetError(
-            f"env {env_id!r} is not an OGBench single-task env, so no dataset can be inferred; pass dataset=..."
+            f"env {env_id!r} is not an OGBench single-task env, so no dataset can be inferred: pass "
+            "dataset=<OGBench name, .npz/.h5 path, OfflineDataset or dict of arrays> (CFQL learns offline), or "
+            "call model.set_dataset(...) before learn()"
         )
     pos = parts.index("singletask")
     if parts[pos - 1] in ("play", "noisy", "stitch", "navigate", "explore"):
