@@ -24,6 +24,7 @@ test: $(VENV)/.installed
 	$(PY) -m pytest -q
 
 test-all: $(VENV)/.installed
+	$(PY) -m pip install -q -e ".[test,bench]"
 	$(PY) -m pytest -q -m ""
 
 demo: $(VENV)/.installed
