@@ -16,9 +16,12 @@ from __future__ import annotations
 import argparse
 import os
 import time
+import warnings
 from typing import Dict, List, Optional
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+# OGBench's float64 Box bounds make gymnasium warn on every env built; nothing is lost (obs are float32 data).
+warnings.filterwarnings("ignore", message=".*precision lowered by casting.*")
 
 import numpy as np  # noqa: E402
 import torch as th  # noqa: E402
