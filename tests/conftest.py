@@ -8,6 +8,18 @@ import pytest  # noqa: E402
 
 from tests.helpers import make_ogbench_npz  # noqa: E402
 
+@pytest.fixture
+def one_thread():
+    """Run a test on one torch thread (the training tests are small; two threads on a shared 2-core
+    machine only add contention)."""
+    import torch as th
+
+    threads = th.get_num_threads()
+    th.set_num_threads(1)
+    yield
+    th.set_num_threads(threads)
+
+
 STATE_NAME = "cube-single-play-singletask-task1-v0"
 PIXEL_NAME = "visual-cube-single-play-singletask-task1-v0"
 

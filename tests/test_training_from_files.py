@@ -16,12 +16,7 @@ from sb3_cfql.data.hdf5 import LazyH5Array, convert_npz_to_h5  # noqa: E402
 from tests.helpers import make_ogbench_npz  # noqa: E402
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    threads = th.get_num_threads()
-    th.set_num_threads(1)
-    yield
-    th.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_thread")  # see tests/conftest.py
 
 
 def test_cfql_learns_from_a_d4rl_style_pendulum_file_saves_and_loads(tmp_path):
