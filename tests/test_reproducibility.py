@@ -36,3 +36,49 @@ def test_batched_discriminator_pass_equals_two_separate_passes():
     disc = model.policy.discriminator
     assert th.allclose(pos, disc.forward_features(feats, flow_actions).squeeze(-1), atol=1e-6)
     assert th.allclose(neg, disc.forward_features(feats, actor_actions).squeeze(-1), atol=1e-6)
+
+
+def test_compiled_update_follows_the_eager_update_over_200_updates():
+    """``torch_compile=True`` (opt-in) fuses the loss graph; the losses stay those of eager mode up to
+    float32 rounding, with the same random numbers (CFQL, so every loss term is in the graph)."""
+    eager = loss_trace()
+    compiled = loss_trace(torch_compile=True)
+    assert th.allclose(compiled, eager, rtol=1e-3, atol=1e-4), (compiled - eager).abs().max()
+
+
+def test_compiled_update_does_not_recompile_for_a_decaying_disc_coef():
+    import torch._dynamo
+
+    torch._dynamo.reset()
+    model = make_model(torch_compile=True, disc_coef=10.0, disc_decay=True, disc_decay_steps=20)
+    batch = make_batch()
+    coefs = set()
+    for step in range(6):
+        model.offline_steps = step
+        coefs.add(float(model._update(batch)["disc_coef"]))
+    assert len(coefs) == 6  # the coefficient changed every step...
+    counters = torch._dynamo.utils.counters
+    assert counters["stats"]["unique_graphs"] <= 2, dict(counters["stats"])  # ...the graph did not
+
+
+def test_bf16_precision_trains_close_to_fp32():
+    """bf16 autocast (opt-in) runs the matmuls in bfloat16 and keeps the loss arithmetic in float32: the
+    loss values stay finite, float32, and near the fp32 run's over 50 updates."""
+    fp32 = loss_trace(n_updates=50)
+    bf16 = loss_trace(n_updates=50, precision="bf16")
+    assert th.isfinite(bf16).all()
+    rel = ((bf16 - fp32).abs() / (fp32.abs() + 1e-2)).mean(dim=0)
+    assert (rel < 0.1).all(), rel
+    model = make_model(precision="bf16")
+    losses = model._update(make_batch())
+    assert all(v.dtype == th.float32 for k, v in losses.items() if k != "disc_coef")
+    assert all(p.dtype == th.float32 for p in model.policy.parameters())
+
+
+def test_bad_precision_and_compile_arguments_are_rejected():
+    import pytest
+
+    with pytest.raises(ValueError, match="precision"):
+        make_model(precision="fp8")
+    with pytest.raises(ValueError, match="torch_compile"):
+        make_model(torch_compile="yes")

@@ -14,7 +14,7 @@ import math
 import os
 import pathlib
 import time
-from typing import Any, ClassVar, Dict, Iterable, Optional, Tuple, Type, TypeVar, Union
+from typing import Any, Callable, ClassVar, Dict, Iterable, Optional, Tuple, Type, TypeVar, Union
 
 import numpy as np
 import torch as th
@@ -39,6 +39,9 @@ SelfCFQL = TypeVar("SelfCFQL", bound="CFQL")
 STATE_ALPHA = {"cube-single": 300.0, "cube-double": 300.0, "scene": 300.0, "puzzle-3x3": 1000.0, "puzzle-4x4": 1000.0}
 PIXEL_ALPHA = {"cube-single": 300.0, "cube-double": 100.0, "scene": 100.0, "puzzle-3x3": 300.0, "puzzle-4x4": 300.0}
 FALLBACK_ALPHA = 10.0  # the FQL agent's own default
+
+
+PRECISIONS = ("fp32", "bf16")
 
 
 def default_alpha(task_name: Optional[str]) -> float:
@@ -99,6 +102,14 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
         (``sb3_cfql.make_env(..., confounder=...)``)
     :param storage_device: where the offline frames live ("cpu", or "cuda" to keep uint8 frames on the GPU)
     :param check_finite: stop with ``NonFiniteLossError`` when a loss becomes NaN/inf (one host sync per step)
+    :param torch_compile: compile the loss computation (forward and backward) with ``torch.compile``
+        (inductor): ``True`` for the defaults (``dynamic=False``),
+        or a dict of ``torch.compile`` keyword arguments (e.g. ``dict(mode="reduce-overhead")`` on CUDA).
+        Opt-in; the first update pays the compilation (20-30 s on CPU, which needs a C++ compiler). The
+        random numbers are drawn outside the compiled graph, so the losses follow the eager ones to float32 rounding (tested over 200 updates)
+    :param precision: "fp32" (default) or "bf16": run the networks' matmuls and convolutions under
+        ``torch.autocast`` in bfloat16 (parameters, Adam and the loss arithmetic stay float32). Opt-in;
+        measured faster only for wide networks on CPUs with bf16 units (see README, "Speed")
     :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...)
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param verbose: verbosity level: 0 no output, 1 info, 2 debug
@@ -144,6 +155,8 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
         confounder: Any = None,
         storage_device: str = "cpu",
         check_finite: bool = True,
+        torch_compile: Union[bool, Dict[str, Any]] = False,
+        precision: str = "fp32",
         policy_kwargs: Optional[Dict[str, Any]] = None,
         stats_window_size: int = 100,
         tensorboard_log: Optional[str] = None,
@@ -156,6 +169,10 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
             raise ValueError(f"q_agg must be 'mean' or 'min', got {q_agg!r}")
         if flow_steps < 1:
             raise ValueError(f"flow_steps must be >= 1, got {flow_steps}")
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
+        if not isinstance(torch_compile, (bool, dict)):
+            raise ValueError(f"torch_compile must be a bool or a dict of torch.compile arguments, got {torch_compile!r}")
         self.task_name = _env_task_name(env)
         env = _maybe_wrap_frame_stack(env, policy, frame_stack)
         super().__init__(
@@ -195,6 +212,9 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
         self.confounder = confounder
         self.storage_device = storage_device
         self.check_finite = check_finite
+        self.torch_compile = torch_compile
+        self.precision = precision
+        self._compiled_losses: Optional[Callable[..., Dict[str, th.Tensor]]] = None
         # (CFQL.load builds the object without an env; the saved values then replace these.)
         space = getattr(self, "observation_space", None)
         image_obs = space is not None and _has_image_obs(space)
@@ -228,6 +248,7 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
             "offline_buffer",
             "val_buffer",
             "_log_sums",
+            "_compiled_losses",
         ]
 
     def _get_torch_save_params(self) -> Tuple[list[str], list[str]]:
@@ -267,25 +288,43 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
         progress = min(offline_step / total, 1.0)
         return max(1.0, self.disc_coef * math.exp(-2.0 * progress))
 
-    def critic_loss(self, critic_features: th.Tensor, batch: ReplayBufferSamples) -> Tuple[th.Tensor, th.Tensor]:
+    def draw_noises(self, actions: th.Tensor) -> Dict[str, th.Tensor]:
+        """The random numbers of one update, drawn in a fixed order: the noise of the next actions [1],
+        the flow-matching source ``x0`` and times ``t`` [2], and the noise shared by the flow target and
+        the one-step policy [3, 4]."""
+        return dict(
+            next=th.randn_like(actions),
+            x0=th.randn_like(actions),
+            t=th.rand(actions.shape[0], 1, device=actions.device, dtype=actions.dtype),
+            actor=th.randn_like(actions),
+        )
+
+    def critic_loss(
+        self, critic_features: th.Tensor, batch: ReplayBufferSamples, noise: Optional[th.Tensor] = None
+    ) -> Tuple[th.Tensor, th.Tensor]:
         """TD loss of every ensemble member against ``r + gamma * m * agg_k Qtarget_k(s', a')`` [1]."""
         with th.no_grad():
-            noise = th.randn_like(batch.actions)
+            if noise is None:
+                noise = th.randn_like(batch.actions)
             next_actions = self.policy.one_step_actions(batch.next_observations, noise)
-            next_qs = self.policy.critic_target(batch.next_observations, next_actions)  # (K, B)
+            next_qs = self.policy.critic_target(batch.next_observations, next_actions).float()  # (K, B)
             next_q = next_qs.min(dim=0).values if self.q_agg == "min" else next_qs.mean(dim=0)
             masks = 1.0 - batch.dones.squeeze(-1)
             target = batch.rewards.squeeze(-1) + self.gamma * masks * next_q
-        qs = self.policy.critic.forward_features(critic_features, batch.actions)  # (K, B)
+        qs = self.policy.critic.forward_features(critic_features, batch.actions).float()  # (K, B)
         return ((qs - target.unsqueeze(0)) ** 2).mean(), qs
 
-    def bc_flow_loss(self, flow_features: th.Tensor, actions: th.Tensor) -> th.Tensor:
+    def bc_flow_loss(
+        self, flow_features: th.Tensor, actions: th.Tensor, x0: Optional[th.Tensor] = None, t: Optional[th.Tensor] = None
+    ) -> th.Tensor:
         """Flow matching: regress ``v(s, x_t, t)`` on ``x1 - x0`` at ``x_t = (1 - t) x0 + t x1`` [2]."""
-        x0 = th.randn_like(actions)
+        if x0 is None:
+            x0 = th.randn_like(actions)
         x1 = actions
-        t = th.rand(actions.shape[0], 1, device=actions.device, dtype=actions.dtype)
+        if t is None:
+            t = th.rand(actions.shape[0], 1, device=actions.device, dtype=actions.dtype)
         x_t = (1.0 - t) * x0 + t * x1
-        velocity = self.policy.flow.forward_features(flow_features, x_t, t)
+        velocity = self.policy.flow.forward_features(flow_features, x_t, t).float()
         return ((velocity - (x1 - x0)) ** 2).mean()
 
     def distill_loss(self, actor_actions: th.Tensor, flow_actions: th.Tensor) -> th.Tensor:
@@ -302,7 +341,7 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
         n = flow_actions.shape[0]
         logits = disc.forward_features(
             th.cat([features, features]), th.cat([flow_actions, actor_actions.detach()])
-        ).squeeze(-1)
+        ).squeeze(-1).float()
         return logits[:n], logits[n:]
 
     @staticmethod
@@ -330,7 +369,11 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
         return loss
 
     def compute_losses(
-        self, batch: ReplayBufferSamples, causal_mask: Optional[th.Tensor] = None, disc_coef: float = 1.0
+        self,
+        batch: ReplayBufferSamples,
+        causal_mask: Optional[th.Tensor] = None,
+        disc_coef: float = 1.0,
+        noises: Optional[Dict[str, th.Tensor]] = None,
     ) -> Dict[str, th.Tensor]:
         """Every loss of one update from the current (pre-update) parameters [7].
 
@@ -339,8 +382,11 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
             loss), 0.0 where the FQL objective applies (plain ensemble mean); ``None`` means all samples
             follow ``self.causal``. Used by the balanced online mode.
         :param disc_coef: the coefficient ``c_t`` of the discriminator loss for this step
+        :param noises: the update's random numbers (``draw_noises``); drawn here when ``None``
         """
         policy = self.policy
+        if noises is None:
+            noises = self.draw_noises(batch.actions)
         obs = batch.observations
         use_causal = self.causal and policy.discriminator is not None
         if causal_mask is not None and not use_causal:
@@ -355,19 +401,19 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
             actor_features = policy.actor.encode(obs)
             disc_features = policy.discriminator.encode(obs) if use_causal else None
 
-        critic_loss, _ = self.critic_loss(critic_features, batch)
-        bc_flow_loss = self.bc_flow_loss(flow_features, batch.actions)
+        critic_loss, _ = self.critic_loss(critic_features, batch, noises["next"])
+        bc_flow_loss = self.bc_flow_loss(flow_features, batch.actions, noises["x0"], noises["t"])
 
         # [3, 4] Same noise for the flow target and the one-step policy; the flow encoder's output is
         # reused (detached) for the 10 Euler steps instead of encoding the observations again.
-        noise = th.randn_like(batch.actions)
+        noise = noises["actor"]
         flow_actions = policy.flow_actions_from_features(flow_features.detach(), noise, self.flow_steps)
-        actor_actions = policy.actor.forward_features(actor_features, noise)
+        actor_actions = policy.actor.forward_features(actor_features, noise).float()
         distill_loss = self.distill_loss(actor_actions, flow_actions)
 
         # [6] The critic is frozen for the actor's Q term but stays in the graph so mu gets dQ/da.
         policy_actions = actor_actions.clamp(-1.0, 1.0)
-        qs = policy.critic.forward_features(critic_features.detach(), policy_actions, detach_params=True)
+        qs = policy.critic.forward_features(critic_features.detach(), policy_actions, detach_params=True).float()
         mean_q = qs.mean(dim=0)
         losses: Dict[str, th.Tensor] = {}
         if use_causal:
@@ -422,7 +468,7 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
         then one Adam step [9, 9b]."""
         batch = self._augment(batch)
         disc_coef = self.disc_coef_at(self.offline_steps)
-        losses = self.compute_losses(batch, causal_mask=causal_mask, disc_coef=disc_coef)
+        losses = self._losses(batch, causal_mask=causal_mask, disc_coef=disc_coef)
         total = losses["total_loss"]
         if self.check_finite and not bool(th.isfinite(total)):
             bad = [k for k, v in losses.items() if not bool(th.isfinite(v).all())]
@@ -439,6 +485,27 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
         optimizer.step()
         losses["disc_coef"] = th.tensor(disc_coef)
         return losses
+
+    def _losses(
+        self, batch: ReplayBufferSamples, causal_mask: Optional[th.Tensor] = None, disc_coef: float = 1.0
+    ) -> Dict[str, th.Tensor]:
+        """``compute_losses`` through the configured precision and compilation."""
+        fn = self.compute_losses
+        if self.torch_compile:
+            if self._compiled_losses is None:
+                options: Dict[str, Any] = dict(dynamic=False)
+                if isinstance(self.torch_compile, dict):
+                    options.update(self.torch_compile)
+                self._compiled_losses = th.compile(self.compute_losses, **options)
+            fn = self._compiled_losses
+            # A tensor, not a Python float: a decaying coefficient must not trigger a recompilation per step.
+            disc_coef = th.tensor(disc_coef, dtype=th.float32, device=self.device)  # type: ignore[assignment]
+        # Drawn outside the (possibly compiled) graph, in eager order, so both modes see the same numbers.
+        noises = self.draw_noises(batch.actions)
+        if self.precision == "bf16":
+            with th.autocast(device_type=self.device.type, dtype=th.bfloat16):
+                return fn(batch, causal_mask=causal_mask, disc_coef=disc_coef, noises=noises)
+        return fn(batch, causal_mask=causal_mask, disc_coef=disc_coef, noises=noises)
 
     def _accumulate_logs(self, losses: Dict[str, th.Tensor]) -> None:
         for key, value in losses.items():

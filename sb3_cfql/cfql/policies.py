@@ -262,7 +262,7 @@ class CFQLPolicy(BasePolicy):
         t = th.empty(noise.shape[0], 1, device=noise.device, dtype=noise.dtype)
         for i in range(flow_steps):
             t.fill_(times[i])
-            x = x + self.flow.forward_features(features, x, t) / flow_steps
+            x = x + self.flow.forward_features(features, x, t).float() / flow_steps
         return x.clamp(-1.0, 1.0)
 
     def flow_actions(self, obs: PyTorchObs, noise: th.Tensor, flow_steps: int = 10) -> th.Tensor:
