@@ -5,12 +5,18 @@
     python -m benchmarks.throughput --device cuda --pixels
     python -m benchmarks.throughput --threads 2 --windows 7 --window-updates 20
     python -m benchmarks.throughput --no-state --eval          # evaluation episodes/s over VecEnvs of N envs
+    python -m benchmarks.throughput --modes eager compile bf16 compile+bf16   # the opt-in fast paths
 
 Each configuration runs full updates (``CFQL._update``: every loss, backward, Polyak, Adam) on random
 batches of the cube-single shapes (state: 28-dim observations, 5-dim actions; pixels: 3 stacked 64x64 RGB
 frames), after warm-up, and reports the median updates/s over several timed windows. FLOPs of one update
 are counted with ``torch.utils.flop_counter`` (matmuls and convolutions, forward and backward), and the
 GEMM reference is a ``256 x 512 x 512`` fp32 matmul timed in the same run.
+
+Modes: ``eager`` (the default fp32 path), ``compile`` (``torch_compile=True``: the loss graph, forward and
+backward, compiled by inductor; its compilation is in the warm-up, not in the timed windows), ``bf16``
+(``precision="bf16"``: matmuls under bfloat16 autocast) and ``compile+bf16``. FLOPs are counted on the
+eager model (the same arithmetic).
 """
 
 from __future__ import annotations
@@ -123,12 +129,17 @@ def measure(
     windows: int,
     window_updates: int,
     warmup: int,
+    mode: str = "eager",
     **kwargs,
 ) -> Dict[str, float]:
-    model = make_model(algo, net_arch, pixels, batch_size, str(device), **kwargs)
-    model.disc_decay_steps = 1_000_000
     batches = random_batches(4, batch_size, pixels, device)
-    flops = flops_per_update(model, batches[0])
+    flops = flops_per_update(make_model(algo, net_arch, pixels, batch_size, str(device), **kwargs), batches[0])
+    model = make_model(algo, net_arch, pixels, batch_size, str(device), **mode_kwargs(mode), **kwargs)
+    model.disc_decay_steps = 1_000_000
+    start = time.perf_counter()
+    model._update(batches[0])  # compiles in the compile modes
+    _sync(device)
+    first = time.perf_counter() - start
     for i in range(warmup):
         model._update(batches[i % len(batches)])
     _sync(device)
@@ -140,7 +151,25 @@ def measure(
         _sync(device)
         rates.append(window_updates / (time.perf_counter() - start))
     median = statistics.median(rates)
-    return dict(updates_per_s=median, min=min(rates), max=max(rates), gflop_per_update=flops / 1e9, gflops=median * flops / 1e9)
+    return dict(
+        updates_per_s=median,
+        min=min(rates),
+        max=max(rates),
+        gflop_per_update=flops / 1e9,
+        gflops=median * flops / 1e9,
+        first_update_s=first,
+    )
+
+
+MODES = ("eager", "compile", "bf16", "compile+bf16")
+
+
+def mode_kwargs(mode: str) -> Dict[str, object]:
+    """The algorithm's keyword arguments of a benchmark mode."""
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    parts = mode.split("+")
+    return dict(torch_compile="compile" in parts, precision="bf16" if "bf16" in parts else "fp32")
 
 
 def main(argv: Optional[List[str]] = None) -> None:
@@ -154,6 +183,8 @@ def main(argv: Optional[List[str]] = None) -> None:
     parser.add_argument("--warmup", type=int, default=5, help="untimed updates first")
     parser.add_argument("--pixel-batches", type=int, nargs="*", default=[256, 32])
     parser.add_argument("--algos", nargs="*", default=["fql", "cfql"], choices=["fql", "cfql"])
+    parser.add_argument("--modes", nargs="*", default=["eager"], choices=list(MODES), help="precision/compile modes")
+    parser.add_argument("--nets", nargs="*", default=["4x512", "3x256", "2x64"], help="state network sizes")
     parser.add_argument("--eval", action="store_true", help="also measure evaluation episodes/s (cube-single env)")
     parser.add_argument("--eval-envs", type=int, nargs="*", default=[1, 4, 10])
     args = parser.parse_args(argv)
@@ -162,8 +193,8 @@ def main(argv: Optional[List[str]] = None) -> None:
         th.set_num_threads(args.threads)
     devices = args.device or (["cpu", "cuda"] if th.cuda.is_available() else ["cpu"])
     print(f"torch {th.__version__}, threads {th.get_num_threads()}, cores {os.cpu_count()}")
-    state_configs = [("4x512", [512] * 4, 256), ("3x256", [256] * 3, 256), ("2x64", [64] * 2, 256)]
-    header = f"{'device':6} {'agent':6} {'algo':5} {'net':6} {'batch':>5} {'updates/s':>10} {'(min-max)':>15} {'GFLOP/upd':>9} {'GFLOP/s':>8} {'GEMM':>7} {'ratio':>6}"
+    state_configs = [(name, [int(name.split("x")[1])] * int(name.split("x")[0]), 256) for name in args.nets]
+    header = f"{'device':6} {'agent':6} {'algo':5} {'net':6} {'mode':12} {'batch':>5} {'updates/s':>10} {'(min-max)':>15} {'GFLOP/upd':>9} {'GFLOP/s':>8} {'GEMM':>7} {'ratio':>6} {'1st upd s':>9}"
     for dev_name in devices:
         device = th.device(dev_name)
         gemm = gemm_gflops(device)
@@ -171,19 +202,29 @@ def main(argv: Optional[List[str]] = None) -> None:
         print(header)
         rows = []
         if args.state:
-            rows += [("state", algo, name, arch, batch) for name, arch, batch in state_configs for algo in args.algos]
+            rows += [
+                ("state", algo, name, arch, batch, mode)
+                for name, arch, batch in state_configs
+                for algo in args.algos
+                for mode in args.modes
+            ]
         if args.pixels:
-            rows += [("pixels", algo, "4x512", [512] * 4, b) for b in args.pixel_batches for algo in args.algos]
-        for agent, algo, name, arch, batch in rows:
+            rows += [
+                ("pixels", algo, "4x512", [512] * 4, b, mode)
+                for b in args.pixel_batches
+                for algo in args.algos
+                for mode in args.modes
+            ]
+        for agent, algo, name, arch, batch, mode in rows:
             pixels = agent == "pixels"
             windows = max(2, args.windows // 2) if pixels and device.type == "cpu" else args.windows
             per_window = max(2, args.window_updates // 5) if pixels and device.type == "cpu" else args.window_updates
             warmup = 2 if pixels and device.type == "cpu" else args.warmup
-            r = measure(algo, arch, batch, pixels, device, windows, per_window, warmup)
+            r = measure(algo, arch, batch, pixels, device, windows, per_window, warmup, mode=mode)
             print(
-                f"{dev_name:6} {agent:6} {algo:5} {name:6} {batch:5d} {r['updates_per_s']:10.2f} "
+                f"{dev_name:6} {agent:6} {algo:5} {name:6} {mode:12} {batch:5d} {r['updates_per_s']:10.2f} "
                 f"{'(' + format(r['min'], '.2f') + '-' + format(r['max'], '.2f') + ')':>15} {r['gflop_per_update']:9.2f} "
-                f"{r['gflops']:8.1f} {gemm:7.0f} {r['gflops'] / gemm:6.2f}",
+                f"{r['gflops']:8.1f} {gemm:7.0f} {r['gflops'] / gemm:6.2f} {r['first_update_s']:9.1f}",
                 flush=True,
             )
 

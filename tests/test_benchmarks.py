@@ -299,3 +299,36 @@ def test_killed_sweep_resumes(tmp_path):
                          capture_output=True, text=True).stdout
     assert f"{len(finished)} complete (skipped), {4 - len(finished)} to run" in out
     assert len(list(logs.glob("*/*/result.json"))) == 4
+
+
+def test_throughput_benchmark_prints_a_row_per_configuration_and_mode(capsys):
+    from benchmarks import throughput
+
+    throughput.main(
+        ["--threads", "1", "--nets", "1x16", "--algos", "fql", "cfql", "--modes", "eager", "bf16", "--windows", "2",
+         "--window-updates", "2", "--warmup", "1", "--device", "cpu"]
+    )
+    rows = [line.split() for line in capsys.readouterr().out.splitlines() if line.startswith("cpu ")]
+    assert [(r[2], r[4]) for r in rows] == [("fql", "eager"), ("fql", "bf16"), ("cfql", "eager"), ("cfql", "bf16")]
+    assert all(float(r[6]) > 0 for r in rows)  # updates/s
+    with pytest.raises(ValueError, match="mode"):
+        throughput.mode_kwargs("fp8")
+
+
+@pytest.mark.parametrize("algo", ["cfql", "fql"])
+def test_zoo_yaml_matches_the_benchmark_yaml_for_the_25_state_tasks(algo):
+    """The rl-zoo3 files carry the same algorithm keys as hyperparams/<algo>.yml, no runner keys, the
+    task's relabelled dataset and the is_success wrapper."""
+    import yaml
+
+    from benchmarks.common import RUNNER_DEFAULTS
+
+    bench = yaml.safe_load(open(f"benchmarks/hyperparams/{algo}.yml"))
+    zoo = yaml.safe_load(open(f"benchmarks/hyperparams/zoo_{algo}.yml"))
+    assert sorted(zoo) == sorted(k for k in bench if not k.startswith("visual-"))
+    for env, entry in zoo.items():
+        want = {k: v for k, v in bench[env].items() if k not in RUNNER_DEFAULTS or k in ("n_timesteps", "policy", "policy_kwargs")}
+        got = {k: v for k, v in entry.items() if k not in ("dataset", "env_wrapper")}
+        assert got == want, env
+        assert entry["dataset"] == env.replace("-singletask", f"-{bench[env].get('dataset_type', 'play')}-singletask")
+        assert entry["env_wrapper"] == "sb3_cfql.envs.IsSuccessWrapper"
