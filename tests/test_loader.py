@@ -76,12 +76,17 @@ def test_missing_file_says_where_and_how_to_get_it(tmp_path):
     assert "ogbench.download_datasets" in message
 
 
-def test_default_dataset_dir_follows_the_environment_variable(tmp_path):
-    code = "from sb3_cfql.data.ogbench_data import DEFAULT_DATASET_DIR; print(DEFAULT_DATASET_DIR)"
+def test_default_dataset_dir_follows_the_environment_variable(tmp_path, monkeypatch):
+    code = "from sb3_cfql.data.ogbench_data import default_dataset_dir; print(default_dataset_dir())"
     env = dict(os.environ, OGBENCH_DATA_DIR=str(tmp_path))
     assert subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True).stdout.strip() == str(tmp_path)
     env.pop("OGBENCH_DATA_DIR")
     assert subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True).stdout.strip() == "~/.ogbench/data"
+    # Read at each call, not frozen at import: setting the variable later is honoured.
+    from sb3_cfql.data.ogbench_data import default_dataset_dir
+
+    monkeypatch.setenv("OGBENCH_DATA_DIR", str(tmp_path / "later"))
+    assert default_dataset_dir() == str(tmp_path / "later")
 
 
 def test_pre_rewards_and_masks_equal_ogbench_own(tmp_path, cube_env):

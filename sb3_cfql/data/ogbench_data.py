@@ -30,7 +30,12 @@ import numpy as np
 
 from sb3_cfql.data.dataset import DatasetError, OfflineDataset
 
-DEFAULT_DATASET_DIR = os.environ.get("OGBENCH_DATA_DIR", "~/.ogbench/data")
+DEFAULT_DATASET_DIR = "~/.ogbench/data"  # unless $OGBENCH_DATA_DIR is set (read at each call)
+
+
+def default_dataset_dir() -> str:
+    """OGBench's dataset folder: ``$OGBENCH_DATA_DIR`` (read now, not at import) or ``~/.ogbench/data``."""
+    return os.environ.get("OGBENCH_DATA_DIR", DEFAULT_DATASET_DIR)
 
 #: Dataset actions are clipped to this bound (the flow policies' targets must lie inside [-1, 1]).
 ACTION_CLIP = 1.0 - 1e-5
@@ -138,14 +143,14 @@ def resolve_dataset_path(name: str, dataset_dir: Optional[Union[str, Path]] = No
     """Path of an OGBench dataset file, checked to exist.
 
     :param name: OGBench dataset name (the task part is dropped: one file serves all tasks)
-    :param dataset_dir: folder of the files (default :data:`DEFAULT_DATASET_DIR`)
+    :param dataset_dir: folder of the files (default ``$OGBENCH_DATA_DIR`` or ``~/.ogbench/data``)
     :param split: ``"train"`` (``NAME.npz``) or ``"val"`` (``NAME-val.npz``)
     :return: the path of the existing file
     """
     if split not in ("train", "val"):
         raise ValueError(f"split must be 'train' or 'val', got {split!r}")
     _, file_stem, _, _ = parse_dataset_name(name)
-    folder = Path(os.path.expanduser(str(dataset_dir if dataset_dir is not None else DEFAULT_DATASET_DIR)))
+    folder = Path(os.path.expanduser(str(dataset_dir if dataset_dir is not None else default_dataset_dir())))
     path = folder / (file_stem + ("-val" if split == "val" else "") + ".npz")
     if not path.is_file():
         raise _missing_file_error(path, name, split)
@@ -358,7 +363,7 @@ def load_ogbench_dataset(
     """Load one OGBench file (by dataset name or explicit ``.npz`` path) as an :class:`OfflineDataset`.
 
     :param name_or_path: single-task dataset name (``cube-single-play-singletask-task1-v0``) or a ``.npz`` path
-    :param dataset_dir: folder of the files when a name is given (default :data:`DEFAULT_DATASET_DIR`)
+    :param dataset_dir: folder of the files when a name is given (default ``$OGBENCH_DATA_DIR`` or ``~/.ogbench/data``)
     :param split: ``"train"`` or ``"val"`` (names only; a path is read as given)
     :param env: environment used for checks and relabelling (built from the name when ``None``)
     :param success_timing: ``"post"`` or ``"pre"`` (see the module docstring)
@@ -405,7 +410,7 @@ def load_ogbench(
     """Load the train and validation files of an OGBench single-task dataset.
 
     :param name: single-task dataset name (defines the task)
-    :param dataset_dir: folder of the files (default :data:`DEFAULT_DATASET_DIR`)
+    :param dataset_dir: folder of the files (default ``$OGBENCH_DATA_DIR`` or ``~/.ogbench/data``)
     :param path: explicit train ``.npz`` path (its validation file is ``<path>-val.npz``)
     :param env: environment used for checks and relabelling (built once from ``name`` when ``None``)
     :param success_timing: ``"post"`` or ``"pre"`` (see the module docstring)
@@ -421,7 +426,7 @@ def load_ogbench(
         train = load_ogbench_dataset(train_path, env_name=name, **kwargs)
     else:
         train = load_ogbench_dataset(name, dataset_dir=dataset_dir, split="train", **kwargs)
-        folder = Path(os.path.expanduser(str(dataset_dir if dataset_dir is not None else DEFAULT_DATASET_DIR)))
+        folder = Path(os.path.expanduser(str(dataset_dir if dataset_dir is not None else default_dataset_dir())))
         val_path = folder / (parse_dataset_name(name)[1] + "-val.npz")
     if val_path is None or not val_path.is_file():
         warnings.warn(
