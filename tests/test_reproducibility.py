@@ -1,6 +1,9 @@
 """Speed work must not change the numbers: seeded runs repeat exactly, and the fast paths (fused Adam,
-the batched discriminator pass) follow the plain implementation over 200 updates."""
+the batched discriminator pass, the opt-in compiled update) follow the plain implementation over 200 updates."""
 
+import shutil
+
+import pytest
 import torch as th
 
 from tests.test_losses import B, make_batch, make_model
@@ -38,6 +41,13 @@ def test_batched_discriminator_pass_equals_two_separate_passes():
     assert th.allclose(neg, disc.forward_features(feats, actor_actions).squeeze(-1), atol=1e-6)
 
 
+needs_compiler = pytest.mark.skipif(
+    shutil.which("g++") is None and shutil.which("c++") is None and shutil.which("clang++") is None,
+    reason="torch.compile (inductor) needs a C++ compiler on CPU",
+)
+
+
+@needs_compiler
 def test_compiled_update_follows_the_eager_update_over_200_updates():
     """``torch_compile=True`` (opt-in) fuses the loss graph; the losses stay those of eager mode up to
     float32 rounding, with the same random numbers (CFQL, so every loss term is in the graph)."""
@@ -46,6 +56,7 @@ def test_compiled_update_follows_the_eager_update_over_200_updates():
     assert th.allclose(compiled, eager, rtol=1e-3, atol=1e-4), (compiled - eager).abs().max()
 
 
+@needs_compiler
 def test_compiled_update_does_not_recompile_for_a_decaying_disc_coef():
     import torch._dynamo
 
@@ -76,9 +87,18 @@ def test_bf16_precision_trains_close_to_fp32():
 
 
 def test_bad_precision_and_compile_arguments_are_rejected():
-    import pytest
-
     with pytest.raises(ValueError, match="precision"):
         make_model(precision="fp8")
     with pytest.raises(ValueError, match="torch_compile"):
         make_model(torch_compile="yes")
+
+
+def test_compiled_model_saves_and_loads_without_its_compiled_function(tmp_path):
+    from sb3_cfql import CFQL
+
+    model = make_model(torch_compile=True, precision="bf16")
+    model._compiled_losses = lambda *a, **k: None  # stands for the compiled callable (not picklable)
+    model.save(tmp_path / "m.zip")
+    loaded = CFQL.load(tmp_path / "m.zip")
+    assert loaded.torch_compile is True and loaded.precision == "bf16"
+    assert loaded._compiled_losses is None  # compiled again on the first update
