@@ -171,7 +171,9 @@ def bold_set(row: Dict[str, Dict[str, Any]]) -> set:
 def _cell(v: Optional[Dict[str, Any]], bold: bool) -> str:
     if v is None:
         return "–"
-    text = f"{v['mean']:.0f} ± {v['std']:.0f}"
+    n_seeds = v.get("n", v.get("n_seeds", 2))
+    # One seed has no spread to report: "55" rather than a misleading "55 ± 0".
+    text = f"{v['mean']:.0f}" if n_seeds == 1 else f"{v['mean']:.0f} ± {v['std']:.0f}"
     return f"**{text}**" if bold else text
 
 
