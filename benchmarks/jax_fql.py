@@ -1,0 +1,181 @@
+"""A JAX reference for the throughput benchmark: the FQL update in JAX/flax/optax, timed on the same shapes.
+
+    pip install jax flax optax          # not dependencies of sb3_cfql; only this script needs them
+    python -m benchmarks.jax_fql --nets 4x512 3x256
+    python -m benchmarks.throughput --nets 4x512 3x256 --algos fql --modes eager compile   # ours, same run conditions
+
+The update does the work of the public FQL agent, written the way that code is written (one ``jax.jit``
+over the whole step): a 2-member critic ensemble (``nn.vmap`` over an MLP with LayerNorm), the BC flow
+velocity field and the one-step policy (MLPs without LayerNorm), GELU (flax's default tanh approximation),
+Xavier-uniform kernels; the TD loss with the one-step policy's next actions and the mean of the target
+ensemble, the flow-matching loss, the 10-step Euler distillation target, ``alpha * distill`` and ``-Q``,
+one Adam step over all parameters and the Polyak update of the target critic with the pre-update critic.
+It also samples the one-step policy once more for the ``mse`` metric, as the public code does. Batches
+are random (cube-single shapes: 28-dim observations, 5-dim actions, batch 256), so it measures speed only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+from functools import partial
+from typing import List, Optional, Sequence
+
+OBS_DIM, ACT_DIM = 28, 5
+
+
+def build(hidden: Sequence[int], batch_size: int, flow_steps: int = 10, alpha: float = 300.0, seed: int = 0):
+    """(update_fn, state, batches): a jitted ``state, batch -> state, info`` and its initial state."""
+    import flax.linen as nn
+    import jax
+    import jax.numpy as jnp
+    import numpy as np
+    import optax
+
+    init = nn.initializers.variance_scaling(1.0, "fan_avg", "uniform")
+
+    class MLP(nn.Module):
+        dims: Sequence[int]
+        layer_norm: bool = False
+
+        @nn.compact
+        def __call__(self, x):
+            for i, size in enumerate(self.dims):
+                x = nn.Dense(size, kernel_init=init)(x)
+                if i + 1 < len(self.dims):
+                    x = nn.gelu(x)
+                    if self.layer_norm:
+                        x = nn.LayerNorm()(x)
+            return x
+
+    class Critic(nn.Module):
+        @nn.compact
+        def __call__(self, obs, actions):
+            ens = nn.vmap(
+                MLP, variable_axes={"params": 0}, split_rngs={"params": True}, in_axes=None, out_axes=0, axis_size=2
+            )
+            return ens((*hidden, 1), layer_norm=True)(jnp.concatenate([obs, actions], -1)).squeeze(-1)
+
+    class Field(nn.Module):
+        @nn.compact
+        def __call__(self, obs, x, t=None):
+            inputs = [obs, x] if t is None else [obs, x, t]
+            return MLP((*hidden, ACT_DIM))(jnp.concatenate(inputs, -1))
+
+    critic, flow, actor = Critic(), Field(), Field()
+    rng = jax.random.PRNGKey(seed)
+    k1, k2, k3, rng = jax.random.split(rng, 4)
+    ex_o, ex_a = jnp.zeros((1, OBS_DIM)), jnp.zeros((1, ACT_DIM))
+    params = dict(
+        critic=critic.init(k1, ex_o, ex_a)["params"],
+        flow=flow.init(k2, ex_o, ex_a, ex_a[:, :1])["params"],
+        actor=actor.init(k3, ex_o, ex_a)["params"],
+    )
+    target = jax.tree_util.tree_map(lambda x: x.copy(), params["critic"])  # the reference starts the target as a copy
+    tx = optax.adam(3e-4)
+    opt_state = tx.init(params)
+
+    def flow_actions(p, obs, noise):
+        x = noise
+        for i in range(flow_steps):
+            t = jnp.full((obs.shape[0], 1), i / flow_steps)
+            x = x + flow.apply({"params": p["flow"]}, obs, x, t) / flow_steps
+        return jnp.clip(x, -1, 1)
+
+    def loss_fn(grad_p, p, target_p, batch, key):
+        k_next, k_x, k_t, k_noise, k_mse = jax.random.split(key, 5)
+        obs, act = batch["observations"], batch["actions"]
+        b = act.shape[0]
+        next_a = jnp.clip(actor.apply({"params": p["actor"]}, batch["next_observations"],
+                                      jax.random.normal(k_next, (b, ACT_DIM))), -1, 1)
+        next_q = critic.apply({"params": target_p}, batch["next_observations"], next_a).mean(0)
+        target_q = batch["rewards"] + 0.99 * batch["masks"] * next_q
+        q = critic.apply({"params": grad_p["critic"]}, obs, act)
+        critic_loss = jnp.square(q - target_q).mean()
+
+        x0 = jax.random.normal(k_x, (b, ACT_DIM))
+        t = jax.random.uniform(k_t, (b, 1))
+        pred = flow.apply({"params": grad_p["flow"]}, obs, (1 - t) * x0 + t * act, t)
+        bc_flow_loss = jnp.mean((pred - (act - x0)) ** 2)
+        noise = jax.random.normal(k_noise, (b, ACT_DIM))
+        target_a = flow_actions(p, obs, noise)
+        actor_a = actor.apply({"params": grad_p["actor"]}, obs, noise)
+        distill_loss = jnp.mean((actor_a - target_a) ** 2)
+        qs = critic.apply({"params": p["critic"]}, obs, jnp.clip(actor_a, -1, 1))
+        q_loss = -qs.mean(0).mean()
+        mse_a = jnp.clip(actor.apply({"params": p["actor"]}, obs, jax.random.normal(k_mse, (b, ACT_DIM))), -1, 1)
+        mse = jnp.mean((mse_a - act) ** 2)
+        total = critic_loss + bc_flow_loss + alpha * distill_loss + q_loss
+        return total, dict(critic_loss=critic_loss, bc_flow_loss=bc_flow_loss, distill_loss=distill_loss, mse=mse)
+
+    @partial(jax.jit, donate_argnums=0)
+    def update(state, batch):
+        p, target_p, opt_state, key = state
+        key, sub = jax.random.split(key)
+        grads, info = jax.grad(loss_fn, has_aux=True)(p, p, target_p, batch, sub)
+        updates, opt_state = tx.update(grads, opt_state, p)
+        new_p = optax.apply_updates(p, updates)
+        target_p = jax.tree_util.tree_map(lambda c, tc: c * 0.005 + tc * 0.995, p["critic"], target_p)
+        return (new_p, target_p, opt_state, key), info
+
+    g = np.random.default_rng(0)
+    batches = [
+        dict(
+            observations=jnp.asarray(g.standard_normal((batch_size, OBS_DIM)), jnp.float32),
+            next_observations=jnp.asarray(g.standard_normal((batch_size, OBS_DIM)), jnp.float32),
+            actions=jnp.asarray(g.uniform(-1, 1, (batch_size, ACT_DIM)), jnp.float32),
+            rewards=jnp.asarray(-g.uniform(0, 1, batch_size), jnp.float32),
+            masks=jnp.asarray(g.uniform(0, 1, batch_size) > 0.01, jnp.float32),
+        )
+        for _ in range(4)
+    ]
+    return update, (params, target, opt_state, rng), batches
+
+
+def measure(hidden: Sequence[int], batch_size: int, windows: int, window_updates: int, warmup: int) -> dict:
+    import jax
+
+    update, state, batches = build(hidden, batch_size)
+    start = time.perf_counter()
+    state, info = update(state, batches[0])
+    jax.block_until_ready(info)
+    first = time.perf_counter() - start
+    for i in range(warmup):
+        state, info = update(state, batches[i % 4])
+    jax.block_until_ready(info)
+    rates = []
+    for _ in range(windows):
+        start = time.perf_counter()
+        for i in range(window_updates):
+            state, info = update(state, batches[i % 4])
+        jax.block_until_ready(info)
+        rates.append(window_updates / (time.perf_counter() - start))
+    return dict(updates_per_s=statistics.median(rates), min=min(rates), max=max(rates), first_update_s=first)
+
+
+def main(argv: Optional[List[str]] = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--nets", nargs="*", default=["4x512", "3x256"], help="network sizes DEPTHxWIDTH")
+    parser.add_argument("--batch-size", type=int, default=256)
+    parser.add_argument("--windows", type=int, default=7)
+    parser.add_argument("--window-updates", type=int, default=20)
+    parser.add_argument("--warmup", type=int, default=5)
+    args = parser.parse_args(argv)
+    try:
+        import jax
+    except ImportError as exc:
+        raise SystemExit("benchmarks.jax_fql needs JAX: pip install jax flax optax") from exc
+    print(f"jax {jax.__version__}, devices {jax.devices()}, cores {os.cpu_count()}")
+    print(f"{'impl':8} {'algo':5} {'net':6} {'batch':>5} {'updates/s':>10} {'(min-max)':>15} {'1st upd s':>9}")
+    for name in args.nets:
+        depth, width = (int(v) for v in name.split("x"))
+        r = measure([width] * depth, args.batch_size, args.windows, args.window_updates, args.warmup)
+        span = "(" + format(r["min"], ".2f") + "-" + format(r["max"], ".2f") + ")"
+        print(f"{'jax':8} {'fql':5} {name:6} {args.batch_size:5d} {r['updates_per_s']:10.2f} {span:>15} "
+              f"{r['first_update_s']:9.1f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()

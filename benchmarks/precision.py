@@ -1,0 +1,101 @@
+"""Does ``precision="bf16"`` learn like fp32? The same seed, data and budget in both precisions, side by side.
+
+    python -m benchmarks.precision                          # CFQL, 4 x 512, 1500 updates, cube-single task1
+    python -m benchmarks.precision --algo fql --net 3x256 --steps 3000 --threads 2
+
+Trains on a generated cube-single play dataset (the demo's: ``demo_out/data``, generated when missing) and
+prints, per precision: updates/s, the held-out losses (critic, BC flow, distillation, from the ``-val``
+file, in fp32 arithmetic for both), the held-out action MSE of the one-step policy, the closest
+gripper-cube distance over a few episodes and the success rate of a stochastic evaluation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from typing import Dict, List, Optional
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+import torch as th  # noqa: E402
+
+TASK = "cube-single-singletask-task1-v0"
+
+
+def held_out_losses(model, val, batches: int = 8, batch_size: int = 256, seed: int = 123) -> Dict[str, float]:
+    """Mean fp32 losses of ``model`` on fixed validation batches (no gradient)."""
+    from stable_baselines3.common.type_aliases import ReplayBufferSamples
+
+    g = np.random.default_rng(seed)
+    valid = val.valid_indices
+    sums: Dict[str, float] = {}
+    th.manual_seed(seed)
+    with th.no_grad():
+        for _ in range(batches):
+            idx = valid[g.integers(0, len(valid), batch_size)]
+            obs = np.asarray(val.observations)
+            batch = ReplayBufferSamples(
+                observations=th.as_tensor(obs[idx]),
+                actions=th.as_tensor(np.asarray(val.actions)[idx]),
+                next_observations=th.as_tensor(obs[idx + 1]),
+                dones=th.as_tensor(1.0 - np.asarray(val.masks)[idx], dtype=th.float32).unsqueeze(-1),
+                rewards=th.as_tensor(np.asarray(val.rewards)[idx], dtype=th.float32).unsqueeze(-1),
+            )
+            losses = model.compute_losses(batch)
+            for key in ("critic_loss", "bc_flow_loss", "distill_loss"):
+                sums[key] = sums.get(key, 0.0) + float(losses[key]) / batches
+    return sums
+
+
+def main(argv: Optional[List[str]] = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--algo", default="cfql", choices=["cfql", "fql"])
+    parser.add_argument("--net", default="4x512", help="DEPTHxWIDTH")
+    parser.add_argument("--steps", type=int, default=1500)
+    parser.add_argument("--precisions", nargs="*", default=["fp32", "bf16"])
+    parser.add_argument("--data", default="demo_out/data", help="folder of cube-single-play-v0.npz (+ -val)")
+    parser.add_argument("--episodes", type=int, default=30, help="dataset episodes when generating")
+    parser.add_argument("--eval-episodes", type=int, default=10)
+    parser.add_argument("--threads", type=int, default=None)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    if args.threads:
+        th.set_num_threads(args.threads)
+
+    import sb3_cfql
+    from sb3_cfql.data.generate import generate_dataset
+    from sb3_cfql.data.ogbench_data import load_ogbench_dataset
+    from sb3_cfql.demo import reach_distance
+
+    train_file = os.path.join(args.data, "cube-single-play-v0.npz")
+    if not os.path.exists(train_file):
+        generate_dataset("cube-single", episodes=args.episodes, seed=args.seed, out_dir=args.data, workers=min(2, os.cpu_count() or 1))
+    val = load_ogbench_dataset(train_file.replace(".npz", "-val.npz"), env_name=TASK)
+    depth, width = (int(v) for v in args.net.split("x"))
+    cls = sb3_cfql.CFQL if args.algo == "cfql" else sb3_cfql.FQL
+    eval_env = sb3_cfql.make_vec_env(TASK, n_envs=2)
+    rows = []
+    for precision in args.precisions:
+        model = cls("MlpPolicy", sb3_cfql.make_env(TASK), dataset=train_file, precision=precision,
+                    policy_kwargs=dict(net_arch=[width] * depth), seed=args.seed)
+        start = time.time()
+        model.learn(args.steps, log_interval=0)
+        rate = args.steps / (time.time() - start)
+        losses = held_out_losses(model, val)
+        with th.no_grad():
+            pred = model.policy._predict(th.as_tensor(np.asarray(val.observations)), deterministic=True)
+        metrics = sb3_cfql.evaluate(model, eval_env, n_eval_episodes=args.eval_episodes, seed=args.seed + 1000)
+        rows.append((precision, rate, losses, float(((pred - th.as_tensor(val.actions)) ** 2).mean()),
+                     reach_distance(model, episodes=3, seed=args.seed + 2000), 100 * metrics["success_rate"]))
+    print(f"\n{args.algo.upper()} {args.net}, {args.steps} updates, seed {args.seed}, {TASK}, threads {th.get_num_threads()}")
+    print("| precision | updates/s | val critic | val BC flow | val distill | held-out action MSE | closest gripper-cube (m) | success (%) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for precision, rate, losses, mse, reach, success in rows:
+        print(f"| {precision} | {rate:.1f} | {losses['critic_loss']:.4f} | {losses['bc_flow_loss']:.4f} | "
+              f"{losses['distill_loss']:.4f} | {mse:.4f} | {reach:.3f} | {success:.0f} |")
+
+
+if __name__ == "__main__":
+    main()
