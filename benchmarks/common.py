@@ -221,8 +221,10 @@ def family_of(env_id: str) -> str:
 
 
 def default_data_dir() -> Path:
-    """OGBench's dataset folder: ``$OGBENCH_DATA_DIR`` or ``~/.ogbench/data``."""
-    return Path(os.path.expanduser(os.environ.get("OGBENCH_DATA_DIR", "~/.ogbench/data")))
+    """OGBench's dataset folder: ``$OGBENCH_DATA_DIR`` or ``~/.ogbench/data`` (expanded)."""
+    from sb3_cfql.data.generate import default_data_dir as data_dir
+
+    return Path(data_dir())
 
 
 def dataset_spec(env_id: str, cfg: Dict[str, Any], data_dir: Optional[Union[str, Path]] = None) -> Dict[str, Any]:

@@ -103,10 +103,10 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
     :param storage_device: where the offline frames live ("cpu", or "cuda" to keep uint8 frames on the GPU)
     :param check_finite: stop with ``NonFiniteLossError`` when a loss becomes NaN/inf (one host sync per step)
     :param torch_compile: compile the loss computation (forward and backward) with ``torch.compile``
-        (inductor): ``True`` for the defaults (``dynamic=False``),
-        or a dict of ``torch.compile`` keyword arguments (e.g. ``dict(mode="reduce-overhead")`` on CUDA).
-        Opt-in; the first update pays the compilation (20-30 s on CPU, which needs a C++ compiler). The
-        random numbers are drawn outside the compiled graph, so the losses follow the eager ones to float32 rounding (tested over 200 updates)
+        (inductor): ``True`` for the defaults (``dynamic=False``), or a dict of ``torch.compile`` keyword
+        arguments (e.g. ``dict(mode="reduce-overhead")`` on CUDA). Opt-in; the first update pays the
+        compilation (10-30 s on CPU, which needs a C++ compiler). The random numbers are drawn outside the
+        compiled graph, so the losses follow the eager ones to float32 rounding (tested over 200 updates)
     :param precision: "fp32" (default) or "bf16": run the networks' matmuls and convolutions under
         ``torch.autocast`` in bfloat16 (parameters, Adam and the loss arithmetic stay float32). Opt-in;
         measured faster only for wide networks on CPUs with bf16 units (see README, "Speed")

@@ -72,8 +72,10 @@ def _ensure_gl() -> None:
 
 
 def default_data_dir() -> str:
-    """OGBench's dataset folder: ``$OGBENCH_DATA_DIR`` or ``~/.ogbench/data``."""
-    return os.path.expanduser(os.environ.get("OGBENCH_DATA_DIR", "~/.ogbench/data"))
+    """OGBench's dataset folder: ``$OGBENCH_DATA_DIR`` or ``~/.ogbench/data`` (expanded)."""
+    from sb3_cfql.data.ogbench_data import default_dataset_dir
+
+    return os.path.expanduser(default_dataset_dir())
 
 
 def _check_family(family: str) -> str:
