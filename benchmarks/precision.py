@@ -31,17 +31,18 @@ def held_out_losses(model, val, batches: int = 8, batch_size: int = 256, seed: i
     g = np.random.default_rng(seed)
     valid = val.valid_indices
     sums: Dict[str, float] = {}
+    obs, actions = np.asarray(val.observations), np.asarray(val.actions)
+    dones, rewards = 1.0 - np.asarray(val.masks, dtype=np.float32), np.asarray(val.rewards, dtype=np.float32)
     th.manual_seed(seed)
     with th.no_grad():
         for _ in range(batches):
             idx = valid[g.integers(0, len(valid), batch_size)]
-            obs = np.asarray(val.observations)
             batch = ReplayBufferSamples(
                 observations=th.as_tensor(obs[idx]),
-                actions=th.as_tensor(np.asarray(val.actions)[idx]),
+                actions=th.as_tensor(actions[idx]),
                 next_observations=th.as_tensor(obs[idx + 1]),
-                dones=th.as_tensor(1.0 - np.asarray(val.masks)[idx], dtype=th.float32).unsqueeze(-1),
-                rewards=th.as_tensor(np.asarray(val.rewards)[idx], dtype=th.float32).unsqueeze(-1),
+                dones=th.as_tensor(dones[idx]).unsqueeze(-1),
+                rewards=th.as_tensor(rewards[idx]).unsqueeze(-1),
             )
             losses = model.compute_losses(batch)
             for key in ("critic_loss", "bc_flow_loss", "distill_loss"):

@@ -46,9 +46,15 @@ def main(argv: Optional[List[str]] = None) -> None:
     register()
     import rl_zoo3.train
 
-    if argv is not None:
-        sys.argv = [sys.argv[0], *argv]
-    rl_zoo3.train.train()
+    if argv is None:
+        rl_zoo3.train.train()
+        return
+    saved = sys.argv
+    sys.argv = [saved[0], *argv]  # rl-zoo's train() parses sys.argv
+    try:
+        rl_zoo3.train.train()
+    finally:
+        sys.argv = saved
 
 
 if __name__ == "__main__":

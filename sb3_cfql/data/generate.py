@@ -45,6 +45,8 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from sb3_cfql.data.ogbench_data import default_dataset_dir
+
 FAMILIES: Dict[str, str] = {
     "cube-single": "cube-single-v0",
     "cube-double": "cube-double-v0",
@@ -73,8 +75,6 @@ def _ensure_gl() -> None:
 
 def default_data_dir() -> str:
     """OGBench's dataset folder: ``$OGBENCH_DATA_DIR`` or ``~/.ogbench/data`` (expanded)."""
-    from sb3_cfql.data.ogbench_data import default_dataset_dir
-
     return os.path.expanduser(default_dataset_dir())
 
 
