@@ -19,8 +19,63 @@ from torch import nn
 LAYER_NORM_EPS = 1e-6
 
 
+# tanh(x) ~= x * P(x^2) / Q(x^2) on [-C, C] (clamped outside): the rational approximation XLA emits for
+# float32 tanh on CPU (Eigen's ``ptanh``), i.e. what the reference JAX code computes. Max abs error 3.4e-7
+# (XLA's own measures 2.6e-7 here; torch.tanh 3e-8).
+_TANH_CLAMP = 7.90531110763549805
+_TANH_NUM = (
+    -2.76076847742355e-16, 2.00018790482477e-13, -8.60467152213735e-11, 5.12229709037114e-08,
+    1.48572235717979e-05, 6.37261928875436e-04, 4.89352455891786e-03,
+)
+_TANH_DEN = (1.19825839466702e-06, 1.18534705686654e-04, 2.26843463243900e-03, 4.89352518554385e-03)
+_SQRT_2_OVER_PI = math.sqrt(2.0 / math.pi)
+
+
+def rational_tanh(x: th.Tensor) -> th.Tensor:
+    """``tanh`` as XLA's float32 rational approximation: a few fused multiply-adds and one division,
+    about 3x cheaper than a vectorised ``tanh`` once ``torch.compile`` fuses it into one loop (slower
+    than ``torch.tanh`` in eager mode, where every term is its own kernel)."""
+    x = x.clamp(-_TANH_CLAMP, _TANH_CLAMP)
+    x2 = x * x
+    num = x2 * _TANH_NUM[0] + _TANH_NUM[1]
+    for c in _TANH_NUM[2:]:
+        num = num * x2 + c
+    den = x2 * _TANH_DEN[0] + _TANH_DEN[1]
+    for c in _TANH_DEN[2:]:
+        den = den * x2 + c
+    return x * num / den
+
+
+class TanhGELU(nn.GELU):
+    """GELU, tanh approximation (Flax's default ``nn.gelu``), ``0.5 x (1 + tanh(sqrt(2/pi) (x + 0.044715 x^3)))``.
+
+    Eager: ``F.gelu(x, approximate="tanh")``. Under ``torch.compile``: the same formula with
+    ``rational_tanh``, which inductor fuses into one cheap loop; on CPU the vectorised ``tanh`` of the
+    eager formula costs about as much as the matmuls of a 3 x 256 network. Both agree to float32 rounding
+    (max abs difference ~4e-7).
+    """
+
+    def __init__(self) -> None:
+        super().__init__(approximate="tanh")
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        if th.compiler.is_compiling():
+            return 0.5 * x * (1.0 + rational_tanh(_SQRT_2_OVER_PI * (x + 0.044715 * (x * x * x))))
+        return F.gelu(x, approximate="tanh")
+
+
 def gelu_tanh() -> nn.Module:
-    return nn.GELU(approximate="tanh")
+    return TanhGELU()
+
+
+class Linear(nn.Linear):
+    """``nn.Linear``; under ``torch.compile`` the bias add is left out of the GEMM so that inductor fuses it
+    into the next elementwise kernel (``addmm`` first copies the broadcast bias into its output)."""
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        if th.compiler.is_compiling():
+            return th.matmul(x, self.weight.t()) + self.bias
+        return F.linear(x, self.weight, self.bias)
 
 
 class MLP(nn.Module):
@@ -37,12 +92,12 @@ class MLP(nn.Module):
         layers: List[nn.Module] = []
         last = in_dim
         for width in hidden_dims:
-            layers.append(nn.Linear(last, width))
+            layers.append(Linear(last, width))
             layers.append(gelu_tanh())
             if layer_norm:
                 layers.append(nn.LayerNorm(width, eps=LAYER_NORM_EPS))
             last = width
-        layers.append(nn.Linear(last, out_dim))
+        layers.append(Linear(last, out_dim))
         self.net = nn.Sequential(*layers)
         for module in self.net:
             if isinstance(module, nn.Linear):
@@ -74,6 +129,8 @@ class EnsembleLinear(nn.Module):
         if x.dim() == 2:
             # (B, in) @ (K, in, out) broadcasts to (K, B, out) without materialising K copies of x.
             return th.matmul(x, weight) + bias
+        if th.compiler.is_compiling():
+            return th.bmm(x, weight) + bias
         return th.baddbmm(bias, x, weight)
 
 
