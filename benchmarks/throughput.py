@@ -15,8 +15,8 @@ GEMM reference is a ``256 x 512 x 512`` fp32 matmul timed in the same run.
 
 Modes: ``eager`` (the default fp32 path), ``compile`` (``torch_compile=True``: the loss graph, forward and
 backward, compiled by inductor; its compilation is in the warm-up, not in the timed windows), ``bf16``
-(``precision="bf16"``: matmuls under bfloat16 autocast) and ``compile+bf16``. FLOPs are counted on the
-eager model (the same arithmetic).
+(``precision="bf16"``: matmuls under bfloat16 autocast) and ``compile+bf16``; on CUDA also ``graphs`` and ``graphs+bf16`` (compiled with
+``mode="reduce-overhead"``: CUDA graphs). FLOPs are counted on the eager model (the same arithmetic).
 """
 
 from __future__ import annotations
@@ -161,15 +161,16 @@ def measure(
     )
 
 
-MODES = ("eager", "compile", "bf16", "compile+bf16")
+MODES = ("eager", "compile", "bf16", "compile+bf16", "graphs", "graphs+bf16")
 
 
 def mode_kwargs(mode: str) -> Dict[str, object]:
-    """The algorithm's keyword arguments of a benchmark mode."""
+    """The algorithm's keyword arguments of a benchmark mode ("graphs": compiled with CUDA graphs, CUDA only)."""
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     parts = mode.split("+")
-    return dict(torch_compile="compile" in parts, precision="bf16" if "bf16" in parts else "fp32")
+    compile_arg: object = dict(mode="reduce-overhead") if "graphs" in parts else "compile" in parts
+    return dict(torch_compile=compile_arg, precision="bf16" if "bf16" in parts else "fp32")
 
 
 def main(argv: Optional[List[str]] = None) -> None:
@@ -216,6 +217,9 @@ def main(argv: Optional[List[str]] = None) -> None:
                 for mode in args.modes
             ]
         for agent, algo, name, arch, batch, mode in rows:
+            if "graphs" in mode and device.type != "cuda":
+                print(f"{dev_name:6} {agent:6} {algo:5} {name:6} {mode:12} {batch:5d}  (CUDA graphs need a CUDA device; skipped)")
+                continue
             pixels = agent == "pixels"
             windows = max(2, args.windows // 2) if pixels and device.type == "cpu" else args.windows
             per_window = max(2, args.window_updates // 5) if pixels and device.type == "cpu" else args.window_updates

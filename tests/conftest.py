@@ -8,6 +8,16 @@ import pytest  # noqa: E402
 
 from tests.helpers import make_ogbench_npz  # noqa: E402
 
+@pytest.fixture(autouse=True)
+def _cpu_unless_marked_gpu(request, monkeypatch):
+    """The suite builds its batches on the CPU: on a CUDA machine, ``device="auto"`` stays on the CPU
+    except in the tests marked ``gpu``."""
+    if request.node.get_closest_marker("gpu") is None:
+        import torch as th
+
+        monkeypatch.setattr(th.cuda, "is_available", lambda: False)
+
+
 @pytest.fixture
 def one_thread():
     """Run a test on one torch thread (the training tests are small; two threads on a shared 2-core

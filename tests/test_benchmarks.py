@@ -313,6 +313,9 @@ def test_throughput_benchmark_prints_a_row_per_configuration_and_mode(capsys):
     assert all(float(r[6]) > 0 for r in rows)  # updates/s
     with pytest.raises(ValueError, match="mode"):
         throughput.mode_kwargs("fp8")
+    assert throughput.mode_kwargs("graphs+bf16") == dict(torch_compile=dict(mode="reduce-overhead"), precision="bf16")
+    throughput.main(["--nets", "1x16", "--algos", "fql", "--modes", "graphs", "--device", "cpu"])
+    assert "CUDA graphs need a CUDA device; skipped" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("algo", ["cfql", "fql"])

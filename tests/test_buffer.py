@@ -187,6 +187,7 @@ def test_torch_storage_gives_the_same_batch_as_numpy():
     assert th.equal(a.observations, b.observations) and th.equal(a.next_observations, b.next_observations)
 
 
+@pytest.mark.gpu
 @pytest.mark.skipif(not th.cuda.is_available(), reason="needs CUDA")
 def test_cuda_storage_samples_on_the_gpu():
     buffer = _pixel_buffer(storage_device="cuda")

@@ -1,31 +1,29 @@
-"""The compiled path's network pieces compute what the eager ones do: the rational tanh of the fused GELU
-(the approximation XLA uses for the reference code's float32 tanh on CPU) and the Linear whose bias add
-is left for inductor to fuse."""
-
-import math
+"""The compiled path's network pieces compute what the eager ones do: the sigmoid form of the tanh GELU
+and the Linear whose bias add is left for inductor to fuse."""
 
 import pytest
 import torch as th
 import torch.nn.functional as F
 
-from sb3_cfql.common.networks import EnsembleLinear, Linear, TanhGELU, rational_tanh
+from sb3_cfql.common.networks import EnsembleLinear, Linear, TanhGELU
 from tests.test_reproducibility import needs_compiler
-
-
-def test_rational_tanh_matches_tanh_to_float32_rounding():
-    x = th.linspace(-20.0, 20.0, 400_001)
-    exact = th.tanh(x.double())
-    approx = rational_tanh(x)
-    assert (approx.double() - exact).abs().max() < 5e-7
-    assert th.equal(rational_tanh(-x), -approx)  # odd, like tanh
-    assert approx.abs().max() <= 1.0  # saturates without overshoot past the clamp
-    assert th.equal(rational_tanh(th.zeros(3)), th.zeros(3))
 
 
 def test_eager_tanh_gelu_is_torch_gelu():
     x = th.randn(64, 32) * 4
     assert th.equal(TanhGELU()(x), F.gelu(x, approximate="tanh"))
     assert isinstance(TanhGELU(), th.nn.GELU) and TanhGELU().approximate == "tanh"
+
+
+@needs_compiler
+def test_compiled_gelu_matches_the_tanh_formula_over_a_wide_range():
+    x = th.linspace(-60.0, 60.0, 240_001)
+    compiled = th.compile(TanhGELU(), dynamic=False)(x)
+    exact = F.gelu(x.double(), approximate="tanh")
+    assert th.isfinite(compiled).all()
+    assert (compiled.double() - exact).abs().max() < 1e-6 * 60  # float32 rounding of values up to 60
+    near = x.abs() < 4
+    assert (compiled.double() - exact)[near].abs().max() < 1e-6
 
 
 @needs_compiler
@@ -54,7 +52,7 @@ def test_compiled_gelu_and_linear_follow_eager_values_and_gradients():
 
 
 @pytest.mark.parametrize("x", [0.0, 0.3, -1.7, 3.0, 9.0, -40.0])
-def test_rational_tanh_gelu_formula_at_points(x):
-    t = th.tensor([x])
-    formula = 0.5 * t * (1.0 + rational_tanh(math.sqrt(2.0 / math.pi) * (t + 0.044715 * t**3)))
-    assert abs(float(formula) - float(F.gelu(t.double(), approximate="tanh"))) < 1e-6 * max(1.0, abs(x))
+def test_sigmoid_form_is_the_tanh_formula(x):
+    t = th.tensor([x], dtype=th.float64)
+    u = (2.0 / th.pi) ** 0.5 * (t + 0.044715 * t**3)
+    assert th.allclose(t * th.sigmoid(2 * u), 0.5 * t * (1 + th.tanh(u)), rtol=1e-12, atol=1e-12)

@@ -6,13 +6,15 @@ import shutil
 import pytest
 import torch as th
 
+from sb3_cfql import FQL
 from tests.test_losses import B, make_batch, make_model
 
 
-def loss_trace(n_updates=200, **kwargs):
+def loss_trace(n_updates=200, device="cpu", **kwargs):
     th.manual_seed(0)
-    model = make_model(**kwargs)
-    batches = [make_batch(seed=i) for i in range(8)]
+    model = make_model(device=device, **kwargs)
+    assert model.device.type == th.device(device).type
+    batches = [type(b)(*(t.to(device) for t in b)) for b in (make_batch(seed=i) for i in range(8))]
     trace = []
     for i in range(n_updates):
         losses = model._update(batches[i % len(batches)])
@@ -70,6 +72,24 @@ def test_compiled_update_does_not_recompile_for_a_decaying_disc_coef():
     assert len(coefs) == 6  # the coefficient changed every step...
     counters = torch._dynamo.utils.counters
     assert counters["stats"]["unique_graphs"] <= 2, dict(counters["stats"])  # ...the graph did not
+
+
+@needs_compiler
+def test_each_compiled_model_keeps_its_own_graphs_past_the_recompile_limit():
+    """torch.compile keeps a limited number of graphs per code object (8 by default; 1 here): every model
+    compiles its own graph instead of sharing ``compute_losses``'s (past the limit, models that differ in
+    shapes, precision or hyperparameters would fall back to eager mode). The second compilation of the
+    same graph is a cache hit, so this stays cheap."""
+    import torch._dynamo
+
+    torch._dynamo.reset()
+    counters = torch._dynamo.utils.counters
+    batch = make_batch()
+    before = counters["stats"]["unique_graphs"]
+    with torch._dynamo.config.patch(recompile_limit=1):
+        for _ in range(2):
+            make_model(FQL, torch_compile=True)._update(batch)
+    assert counters["stats"]["unique_graphs"] - before == 2, dict(counters["stats"])
 
 
 def test_bf16_precision_trains_close_to_fp32():

@@ -14,6 +14,7 @@ import math
 import os
 import pathlib
 import time
+import types
 from typing import Any, Callable, ClassVar, Dict, Iterable, Optional, Tuple, Type, TypeVar, Union
 
 import numpy as np
@@ -53,6 +54,17 @@ def default_alpha(task_name: Optional[str]) -> float:
             if family in name:
                 return value
     return FALLBACK_ALPHA
+
+
+def _own_code_copy(method: Callable[..., Any]) -> Callable[..., Any]:
+    """The bound method with a private copy of its code object. ``torch.compile`` keeps its compiled
+    graphs per code object, with a limit of 8 (``torch._dynamo.config.recompile_limit``): models that share
+    ``compute_losses`` but differ in shapes, precision or hyperparameters would each add one, and past the
+    limit every model falls back to eager mode. A copy per model gives each model its own cache."""
+    func = method.__func__  # type: ignore[attr-defined]
+    copy = types.FunctionType(func.__code__.replace(), func.__globals__, func.__name__, func.__defaults__, func.__closure__)
+    copy.__kwdefaults__, copy.__qualname__, copy.__doc__ = func.__kwdefaults__, func.__qualname__, func.__doc__
+    return types.MethodType(copy, method.__self__)  # type: ignore[attr-defined]
 
 
 class NonFiniteLossError(FloatingPointError):
@@ -105,8 +117,9 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
     :param torch_compile: compile the loss computation (forward and backward) with ``torch.compile``
         (inductor): ``True`` for the defaults (``dynamic=False``), or a dict of ``torch.compile`` keyword
         arguments (e.g. ``dict(mode="reduce-overhead")`` on CUDA). Opt-in; the first update pays the
-        compilation (10-30 s on CPU, which needs a C++ compiler). The random numbers are drawn outside the
-        compiled graph, so the losses follow the eager ones to float32 rounding (tested over 200 updates)
+        compilation (about 40 s to 3 min on CPU, which needs a C++ compiler; inductor caches it on disk).
+        The random numbers are drawn outside the compiled graph, so the losses follow the eager ones to
+        float32 rounding (tested over 200 updates)
     :param precision: "fp32" (default) or "bf16": run the networks' matmuls and convolutions under
         ``torch.autocast`` in bfloat16 (parameters, Adam and the loss arithmetic stay float32). Opt-in;
         measured faster only for wide networks on CPUs with bf16 units (see README, "Speed")
@@ -496,10 +509,14 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
                 options: Dict[str, Any] = dict(dynamic=False)
                 if isinstance(self.torch_compile, dict):
                     options.update(self.torch_compile)
-                self._compiled_losses = th.compile(self.compute_losses, **options)
+                self._compiled_losses = th.compile(_own_code_copy(self.compute_losses), **options)
             fn = self._compiled_losses
             # A tensor, not a Python float: a decaying coefficient must not trigger a recompilation per step.
             disc_coef = th.tensor(disc_coef, dtype=th.float32, device=self.device)  # type: ignore[assignment]
+            if self.device.type == "cuda":
+                # Under CUDA graphs (mode="reduce-overhead") each update is a new step whose replay may reuse
+                # the previous outputs' memory; they are consumed (backward, logs) before the next update.
+                th.compiler.cudagraph_mark_step_begin()
         # Drawn outside the (possibly compiled) graph, in eager order, so both modes see the same numbers.
         noises = self.draw_noises(batch.actions)
         if self.precision == "bf16":

@@ -19,40 +19,16 @@ from torch import nn
 LAYER_NORM_EPS = 1e-6
 
 
-# tanh(x) ~= x * P(x^2) / Q(x^2) on [-C, C] (clamped outside): the rational approximation XLA emits for
-# float32 tanh on CPU (Eigen's ``ptanh``), i.e. what the reference JAX code computes. Max abs error 3.4e-7
-# (XLA's own measures 2.6e-7 here; torch.tanh 3e-8).
-_TANH_CLAMP = 7.90531110763549805
-_TANH_NUM = (
-    -2.76076847742355e-16, 2.00018790482477e-13, -8.60467152213735e-11, 5.12229709037114e-08,
-    1.48572235717979e-05, 6.37261928875436e-04, 4.89352455891786e-03,
-)
-_TANH_DEN = (1.19825839466702e-06, 1.18534705686654e-04, 2.26843463243900e-03, 4.89352518554385e-03)
-_SQRT_2_OVER_PI = math.sqrt(2.0 / math.pi)
-
-
-def rational_tanh(x: th.Tensor) -> th.Tensor:
-    """``tanh`` as XLA's float32 rational approximation: a few fused multiply-adds and one division,
-    about 3x cheaper than a vectorised ``tanh`` once ``torch.compile`` fuses it into one loop (slower
-    than ``torch.tanh`` in eager mode, where every term is its own kernel)."""
-    x = x.clamp(-_TANH_CLAMP, _TANH_CLAMP)
-    x2 = x * x
-    num = x2 * _TANH_NUM[0] + _TANH_NUM[1]
-    for c in _TANH_NUM[2:]:
-        num = num * x2 + c
-    den = x2 * _TANH_DEN[0] + _TANH_DEN[1]
-    for c in _TANH_DEN[2:]:
-        den = den * x2 + c
-    return x * num / den
+_TWO_SQRT_2_OVER_PI = 2.0 * math.sqrt(2.0 / math.pi)
 
 
 class TanhGELU(nn.GELU):
     """GELU, tanh approximation (Flax's default ``nn.gelu``), ``0.5 x (1 + tanh(sqrt(2/pi) (x + 0.044715 x^3)))``.
 
-    Eager: ``F.gelu(x, approximate="tanh")``. Under ``torch.compile``: the same formula with
-    ``rational_tanh``, which inductor fuses into one cheap loop; on CPU the vectorised ``tanh`` of the
-    eager formula costs about as much as the matmuls of a 3 x 256 network. Both agree to float32 rounding
-    (max abs difference ~4e-7).
+    Eager: ``F.gelu(x, approximate="tanh")``. Under ``torch.compile``: the same function written as
+    ``x * sigmoid(2 sqrt(2/pi) (x + 0.044715 x^3))`` (since ``(1 + tanh(u)) / 2 = sigmoid(2u)``), which
+    inductor fuses into cheaper CPU loops than its vectorised ``tanh`` (a compiled 3 x 256 FQL update:
+    +27% updates/s in paired windows). Both agree to float32 rounding (max abs difference ~5e-7).
     """
 
     def __init__(self) -> None:
@@ -60,7 +36,7 @@ class TanhGELU(nn.GELU):
 
     def forward(self, x: th.Tensor) -> th.Tensor:
         if th.compiler.is_compiling():
-            return 0.5 * x * (1.0 + rational_tanh(_SQRT_2_OVER_PI * (x + 0.044715 * (x * x * x))))
+            return x * th.sigmoid(_TWO_SQRT_2_OVER_PI * (x + 0.044715 * (x * x * x)))
         return F.gelu(x, approximate="tanh")
 
 
