@@ -14,7 +14,7 @@ def loss_trace(n_updates=200, device="cpu", **kwargs):
     th.manual_seed(0)
     model = make_model(device=device, **kwargs)
     assert model.device.type == th.device(device).type
-    batches = [type(b)(*(t.to(device) for t in b)) for b in (make_batch(seed=i) for i in range(8))]
+    batches = [type(b)(*(None if t is None else t.to(device) for t in b)) for b in (make_batch(seed=i) for i in range(8))]
     trace = []
     for i in range(n_updates):
         losses = model._update(batches[i % len(batches)])
@@ -63,6 +63,8 @@ def test_compiled_update_does_not_recompile_for_a_decaying_disc_coef():
     import torch._dynamo
 
     torch._dynamo.reset()
+    counters = torch._dynamo.utils.counters  # global: other tests' graphs are counted too
+    before = counters["stats"]["unique_graphs"]
     model = make_model(torch_compile=True, disc_coef=10.0, disc_decay=True, disc_decay_steps=20)
     batch = make_batch()
     coefs = set()
@@ -70,8 +72,7 @@ def test_compiled_update_does_not_recompile_for_a_decaying_disc_coef():
         model.offline_steps = step
         coefs.add(float(model._update(batch)["disc_coef"]))
     assert len(coefs) == 6  # the coefficient changed every step...
-    counters = torch._dynamo.utils.counters
-    assert counters["stats"]["unique_graphs"] <= 2, dict(counters["stats"])  # ...the graph did not
+    assert counters["stats"]["unique_graphs"] - before <= 2, dict(counters["stats"])  # ...the graph did not
 
 
 @needs_compiler

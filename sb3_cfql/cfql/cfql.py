@@ -117,12 +117,12 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
     :param torch_compile: compile the loss computation (forward and backward) with ``torch.compile``
         (inductor): ``True`` for the defaults (``dynamic=False``), or a dict of ``torch.compile`` keyword
         arguments (e.g. ``dict(mode="reduce-overhead")`` on CUDA). Opt-in; the first update pays the
-        compilation (about 40 s to 3 min on CPU, which needs a C++ compiler; inductor caches it on disk).
+        compilation (20-60 s on CPU here, which needs a C++ compiler; inductor caches it on disk).
         The random numbers are drawn outside the compiled graph, so the losses follow the eager ones to
         float32 rounding (tested over 200 updates)
     :param precision: "fp32" (default) or "bf16": run the networks' matmuls and convolutions under
         ``torch.autocast`` in bfloat16 (parameters, Adam and the loss arithmetic stay float32). Opt-in;
-        measured faster only for wide networks on CPUs with bf16 units (see README, "Speed")
+        measured faster on CPUs with bf16 units, for wide networks or with ``torch_compile`` (README, "Speed")
     :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...)
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param verbose: verbosity level: 0 no output, 1 info, 2 debug
