@@ -49,7 +49,7 @@ class Linear(nn.Linear):
     into the next elementwise kernel (``addmm`` first copies the broadcast bias into its output)."""
 
     def forward(self, x: th.Tensor) -> th.Tensor:
-        if th.compiler.is_compiling():
+        if th.compiler.is_compiling() and self.bias is not None:
             return th.matmul(x, self.weight.t()) + self.bias
         return F.linear(x, self.weight, self.bias)
 
