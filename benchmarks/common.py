@@ -222,9 +222,9 @@ def family_of(env_id: str) -> str:
 
 def default_data_dir() -> Path:
     """OGBench's dataset folder: ``$OGBENCH_DATA_DIR`` or ``~/.ogbench/data`` (expanded)."""
-    from sb3_cfql.data.ogbench_data import default_dataset_dir
+    from sb3_cfql.data.ogbench_data import dataset_folder
 
-    return Path(os.path.expanduser(default_dataset_dir()))
+    return dataset_folder()
 
 
 def dataset_spec(env_id: str, cfg: Dict[str, Any], data_dir: Optional[Union[str, Path]] = None) -> Dict[str, Any]:

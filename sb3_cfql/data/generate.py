@@ -45,7 +45,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from sb3_cfql.data.ogbench_data import default_dataset_dir
+from sb3_cfql.data.ogbench_data import dataset_folder
 
 FAMILIES: Dict[str, str] = {
     "cube-single": "cube-single-v0",
@@ -75,7 +75,7 @@ def _ensure_gl() -> None:
 
 def default_data_dir() -> str:
     """OGBench's dataset folder: ``$OGBENCH_DATA_DIR`` or ``~/.ogbench/data`` (expanded)."""
-    return os.path.expanduser(default_dataset_dir())
+    return str(dataset_folder())
 
 
 def _check_family(family: str) -> str:

@@ -37,6 +37,11 @@ def default_dataset_dir() -> str:
     """OGBench's dataset folder: ``$OGBENCH_DATA_DIR`` (read now, not at import) or ``~/.ogbench/data``."""
     return os.environ.get("OGBENCH_DATA_DIR", DEFAULT_DATASET_DIR)
 
+
+def dataset_folder(dataset_dir: Optional[Union[str, Path]] = None) -> Path:
+    """``dataset_dir`` (or :func:`default_dataset_dir` when ``None``) as an expanded path."""
+    return Path(os.path.expanduser(str(dataset_dir if dataset_dir is not None else default_dataset_dir())))
+
 #: Dataset actions are clipped to this bound (the flow policies' targets must lie inside [-1, 1]).
 ACTION_CLIP = 1.0 - 1e-5
 
@@ -150,7 +155,7 @@ def resolve_dataset_path(name: str, dataset_dir: Optional[Union[str, Path]] = No
     if split not in ("train", "val"):
         raise ValueError(f"split must be 'train' or 'val', got {split!r}")
     _, file_stem, _, _ = parse_dataset_name(name)
-    folder = Path(os.path.expanduser(str(dataset_dir if dataset_dir is not None else default_dataset_dir())))
+    folder = dataset_folder(dataset_dir)
     path = folder / (file_stem + ("-val" if split == "val" else "") + ".npz")
     if not path.is_file():
         raise _missing_file_error(path, name, split)
@@ -426,7 +431,7 @@ def load_ogbench(
         train = load_ogbench_dataset(train_path, env_name=name, **kwargs)
     else:
         train = load_ogbench_dataset(name, dataset_dir=dataset_dir, split="train", **kwargs)
-        folder = Path(os.path.expanduser(str(dataset_dir if dataset_dir is not None else default_dataset_dir())))
+        folder = dataset_folder(dataset_dir)
         val_path = folder / (parse_dataset_name(name)[1] + "-val.npz")
     if val_path is None or not val_path.is_file():
         warnings.warn(
