@@ -4,7 +4,8 @@ from sb3_cfql.cfql.cfql import CFQL, FQL, NonFiniteLossError
 from sb3_cfql.cfql.policies import CnnPolicy, MlpPolicy, MultiInputPolicy
 from sb3_cfql.common.env_util import make_env, make_vec_env
 from sb3_cfql.common.evaluation import evaluate
+from sb3_cfql.registry import ALGOS, get_algo
 
 __version__ = "0.1.0"
 
-__all__ = ["CFQL", "FQL", "NonFiniteLossError", "MlpPolicy", "CnnPolicy", "MultiInputPolicy", "make_env", "make_vec_env", "evaluate", "__version__"]
+__all__ = ["CFQL", "FQL", "NonFiniteLossError", "MlpPolicy", "CnnPolicy", "MultiInputPolicy", "make_env", "make_vec_env", "evaluate", "ALGOS", "get_algo", "__version__"]

@@ -1,0 +1,32 @@
+"""The one registry of the package's algorithms: ``ALGOS`` maps a lower-case name to its class.
+
+Everything that lists algorithms (the benchmark runner, sweep, report, throughput benchmark and the
+rl-zoo3 hook) reads this dict; an algorithm added here appears in all of them.
+"""
+
+from __future__ import annotations
+
+from typing import Dict, Type
+
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+from sb3_cfql.cfql.cfql import CFQL, FQL
+
+#: name -> algorithm class, in the order of the paper's tables.
+ALGOS: Dict[str, Type[OffPolicyAlgorithm]] = {
+    "fql": FQL,
+    "cfql": CFQL,
+}
+
+
+def get_algo(name: str) -> Type[OffPolicyAlgorithm]:
+    """The algorithm class registered as ``name`` (case-insensitive).
+
+    :param name: a key of ``ALGOS`` (e.g. "cfql")
+    :return: the class
+    :raises ValueError: naming the known algorithms when ``name`` is not registered
+    """
+    key = name.lower()
+    if key not in ALGOS:
+        raise ValueError(f"unknown algorithm {name!r}; registered: {', '.join(ALGOS)}")
+    return ALGOS[key]
