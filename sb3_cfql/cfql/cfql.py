@@ -31,7 +31,7 @@ from stable_baselines3.common.preprocessing import is_image_space
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, ReplayBufferSamples, Schedule
 from stable_baselines3.common.utils import polyak_update
 
-from sb3_cfql.cfql.online import OnlineMixin
+from sb3_cfql.common.online import OnlineMixin
 from sb3_cfql.cfql.policies import CFQLPolicy, CnnPolicy, MlpPolicy, MultiInputPolicy
 
 SelfCFQL = TypeVar("SelfCFQL", bound="CFQL")
