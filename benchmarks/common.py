@@ -44,6 +44,8 @@ RUNNER_DEFAULTS: Dict[str, Any] = {
     "n_eval_envs": 10,
     "eval_env_kwargs": None,  # passed to sb3_cfql.make_env (e.g. max_episode_steps)
     "log_interval": 1000,
+    "online_timesteps": 0,  # environment steps of online fine-tuning after the offline updates (0: offline only)
+    "online_objective": None,  # learn_online's objective: "fql", "causal" or "balanced" (None: "fql")
 }
 
 # Algorithm constructor arguments the runner sets itself (never from a hyperparameter file).
@@ -64,6 +66,8 @@ SMOKE_OVERRIDES: Dict[str, Any] = {
     "eval_env_kwargs": {"max_episode_steps": 50},
     "log_interval": 50,
 }
+# ``--smoke`` caps an online phase at this many environment steps.
+SMOKE_ONLINE_TIMESTEPS = 200
 
 
 class HyperparamsError(ValueError):

@@ -44,6 +44,7 @@ from benchmarks.common import (  # noqa: E402
     ALGO_NAMES,
     EVALUATIONS_FILE,
     RESULT_FILE,
+    SMOKE_ONLINE_TIMESTEPS,
     SMOKE_OVERRIDES,
     algo_kwargs,
     confounder_label,
@@ -93,6 +94,9 @@ def resolve_config(
     if n_timesteps is not None:
         cfg["n_timesteps"] = int(n_timesteps)
     cfg["n_timesteps"] = int(float(cfg["n_timesteps"]))
+    cfg["online_timesteps"] = int(float(cfg.get("online_timesteps") or 0))
+    if smoke:
+        cfg["online_timesteps"] = min(cfg["online_timesteps"], SMOKE_ONLINE_TIMESTEPS)
     return cfg
 
 
@@ -205,12 +209,14 @@ def run_one(
     )
     start = time.perf_counter()
     model.learn(cfg["n_timesteps"], callback=callback, log_interval=int(cfg["log_interval"]))
+    online = _online_phase(model, cfg, callback, time.perf_counter() - start)
     wall = time.perf_counter() - start
     model.save(folder / f"{env_key}.zip")
     eval_env.close()
     train_env.close()
 
     result = _result(algo, env_key, env_id, tag, seed, cfg, folder, wall, callback.eval_time_s, model, dataset_path)
+    result.update(online)
     write_json_atomic(folder / RESULT_FILE, result)  # last: marks the run complete
     print(
         f"[benchmarks] {folder}: success {100 * result['final_success_rate']:.1f}% at step "
@@ -218,6 +224,28 @@ def run_one(
         flush=True,
     )
     return result
+
+
+def _online_phase(model: Any, cfg: Dict[str, Any], callback: Any, offline_wall: float) -> Dict[str, Any]:
+    """Fine-tune online for ``cfg["online_timesteps"]`` env steps after the offline updates (none when 0).
+
+    The evaluation callback carries on (its step count continues the offline one), so ``evaluations.npz``
+    holds one curve across the switch. :return: the ``result.json`` fields of the online phase
+    """
+    switch = int(model.num_timesteps)
+    steps = int(cfg.get("online_timesteps") or 0)
+    if steps <= 0:
+        return dict(online_timesteps=0, switch_timestep=None, online_objective=None)
+    start = time.perf_counter()
+    model.learn_online(steps, objective=cfg.get("online_objective"), callback=callback, log_interval=1)
+    return dict(
+        online_timesteps=steps,
+        switch_timestep=switch,
+        online_objective=model.online_objective,
+        offline_wall_time_s=float(offline_wall),
+        online_wall_time_s=float(time.perf_counter() - start),
+        online_transitions=int(model.online_size()),
+    )
 
 
 def _result(algo, env_key, env_id, tag, seed, cfg, folder, wall, eval_time, model, dataset_path) -> Dict[str, Any]:
