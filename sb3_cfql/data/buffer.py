@@ -4,8 +4,8 @@ Frames are stored once (uint8, one row per env step, channel-last as in the file
 next observations are built by index at sampling time: the stack of row ``t`` is frames
 ``t - k + 1 .. t`` (oldest first along channels), clamped at the episode's first row; the next
 observation's stack is the same window shifted by one row (``t + 1`` is in the same episode for a
-valid row). Returned image tensors are uint8 channel-first ``(B, C * k, H, W)`` (SB3 convention;
-networks divide by 255).
+valid row); the indexing is :mod:`sb3_cfql.data.frames`, shared with the online buffer. Returned image
+tensors are uint8 channel-first ``(B, C * k, H, W)`` (SB3 convention; networks divide by 255).
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from stable_baselines3.common.utils import get_device
 from stable_baselines3.common.vec_env import VecNormalize
 
 from sb3_cfql.data.dataset import DatasetError, OfflineDataset
+from sb3_cfql.data.frames import channel_first_stack, split_stacks, stack_window
 
 Storage = Union[np.ndarray, th.Tensor, Any]
 
@@ -197,26 +198,21 @@ class OfflineReplayBuffer(BaseBuffer):
                 obs, nxt = obs.float(), nxt.float()
             return obs, nxt
 
-        k = self.frame_stack
         if next_array is None:
             # One gather for both stacks: window t - k + 1 .. t + 1, clamped at the episode start.
-            window = self._stack_rows(rows, np.arange(-k + 1, 2))
-            frames = self._take(array, window)  # (B, k + 1, H, W, C)
-            obs, nxt = frames[:, :k], frames[:, 1:]
-        else:
-            window = self._stack_rows(rows, np.arange(-k + 1, 1))
-            obs = self._take(array, window)
-            last = self._take(next_array, rows)[:, None]
-            nxt = th.cat([obs[:, 1:], last], dim=1) if on_torch else np.concatenate([obs[:, 1:], last], axis=1)
-        return self._channel_first(obs), self._channel_first(nxt)
+            frames = self._take(array, self._stack_rows(rows, with_next=True))  # (B, k + 1, H, W, C)
+            return split_stacks(frames, self.frame_stack)
+        obs = self._take(array, self._stack_rows(rows, with_next=False))
+        last = self._take(next_array, rows)[:, None]
+        nxt = th.cat([obs[:, 1:], last], dim=1) if on_torch else np.concatenate([obs[:, 1:], last], axis=1)
+        return channel_first_stack(obs), channel_first_stack(nxt)
 
-    def _stack_rows(self, rows: np.ndarray, offsets: np.ndarray) -> Union[np.ndarray, th.Tensor]:
-        """``rows[:, None] + offsets`` clamped below at each row's episode start (on the storage device)."""
+    def _stack_rows(self, rows: np.ndarray, with_next: bool) -> Union[np.ndarray, th.Tensor]:
+        """The frame window of ``rows`` clamped below at each row's episode start (on the storage device)."""
         if self._episode_starts_t is not None:
             rows_t = th.as_tensor(rows, device=self.storage_device)
-            offsets_t = th.as_tensor(offsets, device=self.storage_device)
-            return th.maximum(rows_t[:, None] + offsets_t, self._episode_starts_t[rows_t][:, None])
-        return np.maximum(rows[:, None] + offsets, self.episode_starts[rows][:, None])
+            return stack_window(rows_t, self.frame_stack, self._episode_starts_t[rows_t], with_next)
+        return stack_window(rows, self.frame_stack, self.episode_starts[rows], with_next)
 
     def _take(self, array: Storage, rows: Union[np.ndarray, th.Tensor]):
         """``array[rows]`` for any index shape; a lazy (non-numpy) array is read at sorted unique rows."""
@@ -228,11 +224,3 @@ class OfflineReplayBuffer(BaseBuffer):
         unique, inverse = np.unique(flat, return_inverse=True)
         values = np.asarray(array[unique])[inverse]
         return values.reshape(*np.shape(rows), *values.shape[1:])
-
-    @staticmethod
-    def _channel_first(frames: Union[np.ndarray, th.Tensor]):
-        """``(B, k, H, W, C)`` -> ``(B, k * C, H, W)``, oldest frame first."""
-        batch, k, height, width, channels = frames.shape
-        if isinstance(frames, th.Tensor):
-            return frames.permute(0, 1, 4, 2, 3).reshape(batch, k * channels, height, width)
-        return frames.transpose(0, 1, 4, 2, 3).reshape(batch, k * channels, height, width)
