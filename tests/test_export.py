@@ -1,0 +1,176 @@
+"""The exported acting policy (ONNX, TorchScript) computes ``predict``'s actions for the same observations and noise."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+from torch import nn
+
+from sb3_cfql import CFQL
+from sb3_cfql.common.export import OneStepActor, export_policy, exportable_policy
+
+# Asymmetric bounds: the rescaling from [-1, 1] is part of what is checked.
+LOW = np.array([-1.0, 0.0, -3.0], np.float32)
+HIGH = np.array([1.0, 2.0, 3.0], np.float32)
+
+
+class ToyEnv(gym.Env):
+    """Observations of the given space; actions in the asymmetric box ``[LOW, HIGH]``."""
+
+    action_space = spaces.Box(LOW, HIGH)
+
+    def __init__(self, observation_space):
+        self.observation_space = observation_space
+
+    def reset(self, seed=None, options=None):
+        super().reset(seed=seed)
+        return self.observation_space.sample(), {}
+
+    def step(self, action):
+        return self.observation_space.sample(), 0.0, False, False, {}
+
+
+def state_dataset(n=40, obs_dim=6, seed=0):
+    rng = np.random.default_rng(seed)
+    return dict(
+        observations=rng.normal(size=(n, obs_dim)).astype(np.float32),
+        actions=rng.uniform(LOW, HIGH, (n, 3)).astype(np.float32),
+        rewards=rng.normal(size=n).astype(np.float32),
+        terminals=np.zeros(n, bool),
+        timeouts=np.arange(n) % 10 == 9,
+    )
+
+
+def state_model(cls=CFQL):
+    """A MlpPolicy trained for a few updates (so that the networks are no longer at their initialisation)."""
+    env = ToyEnv(spaces.Box(-np.inf, np.inf, (6,), np.float32))
+    model = cls("MlpPolicy", env, dataset=state_dataset(), batch_size=8, alpha=10.0, policy_kwargs=dict(net_arch=[32, 32]), seed=0)
+    model.learn(5)
+    return model
+
+
+def cnn_model():
+    """A CnnPolicy (IMPALA encoder, at its initialisation) on uint8 16x16 frames, 3 stacked: observations
+    ``(9, 16, 16)`` channel-first, as the policy sees them."""
+    env = ToyEnv(spaces.Box(0, 255, (16, 16, 3), np.uint8))
+    kwargs = dict(net_arch=[32, 32], features_extractor_kwargs=dict(features_dim=64))
+    return CFQL("CnnPolicy", env, policy_kwargs=kwargs, seed=0)
+
+
+def observations(model, n=5, seed=1):
+    space = model.observation_space
+    space.seed(seed)
+    return np.stack([space.sample() for _ in range(n)])
+
+
+def predict_with_noise(model, obs, seed):
+    """``predict`` stochastic with the noise it draws: ``_predict`` draws ``randn(B, action_dim)`` once."""
+    th.manual_seed(seed)
+    actions, _ = model.predict(obs, deterministic=False)
+    th.manual_seed(seed)
+    batch = len(next(iter(obs.values())) if isinstance(obs, dict) else obs)
+    noise = th.randn((batch, model.action_space.shape[0])).numpy()
+    return actions, noise
+
+
+def run_exported(path, fmt, inputs):
+    if fmt == "onnx":
+        ort = pytest.importorskip("onnxruntime")
+        session = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+        names = [i.name for i in session.get_inputs()]
+        return session.run(["action"], dict(zip(names, inputs)))[0]
+    module = th.jit.load(str(path))
+    with th.no_grad():
+        return module(*[th.as_tensor(x) for x in inputs]).numpy()
+
+
+@pytest.fixture(scope="module")
+def models():
+    threads = th.get_num_threads()
+    th.set_num_threads(1)
+    built = {"MlpPolicy": state_model(), "CnnPolicy": cnn_model()}
+    yield built
+    th.set_num_threads(threads)
+
+
+@pytest.mark.parametrize("fmt", ["onnx", "torchscript"])
+@pytest.mark.parametrize("policy", ["MlpPolicy", "CnnPolicy"])
+def test_exported_policy_with_noise_input_matches_stochastic_predict(models, policy, fmt, tmp_path):
+    if fmt == "onnx":
+        pytest.importorskip("onnxscript")
+    model = models[policy]
+    path = export_policy(model, tmp_path / ("policy.onnx" if fmt == "onnx" else "policy.pt"), noise="input")
+    obs = observations(model)
+    expected, noise = predict_with_noise(model, obs, seed=7)
+    assert np.ptp(expected, axis=0).min() > 1e-4  # the actions depend on the observation and noise
+    got = run_exported(path, fmt, [obs, noise])
+    assert got.shape == expected.shape and got.dtype == np.float32
+    np.testing.assert_allclose(got, expected, atol=2e-5, rtol=1e-5)
+    # batch size is dynamic
+    single = run_exported(path, fmt, [obs[:1], noise[:1]])
+    np.testing.assert_allclose(single, expected[:1], atol=2e-5, rtol=1e-5)
+
+
+@pytest.mark.parametrize("fmt", ["onnx", "torchscript"])
+def test_exported_policy_with_zero_noise_matches_deterministic_predict(models, fmt, tmp_path):
+    if fmt == "onnx":
+        pytest.importorskip("onnxscript")
+    model = models["MlpPolicy"]
+    path = export_policy(model, tmp_path / "policy.bin", format=fmt, noise="zero")
+    obs = observations(model)
+    got = run_exported(path, fmt, [obs])
+    np.testing.assert_allclose(got, model.predict(obs, deterministic=True)[0], atol=2e-5, rtol=1e-5)
+
+
+def test_exported_policy_takes_dict_observations_in_key_order(tmp_path):
+    space = spaces.Dict({"pixels": spaces.Box(0, 255, (16, 16, 3), np.uint8), "proprio": spaces.Box(-5, 5, (4,), np.float32)})
+    model = CFQL("MultiInputPolicy", ToyEnv(space), policy_kwargs=dict(net_arch=[32]), seed=0)
+    path = export_policy(model, tmp_path / "policy.pt")
+    assert exportable_policy(model).input_names() == ["pixels", "proprio", "noise"]
+    space = model.observation_space
+    space.seed(0)
+    samples = [space.sample() for _ in range(3)]
+    obs = {k: np.stack([s[k] for s in samples]) for k in space.spaces}
+    expected, noise = predict_with_noise(model, obs, seed=3)
+    got = run_exported(path, "torchscript", [obs["pixels"], obs["proprio"], noise])
+    np.testing.assert_allclose(got, expected, atol=2e-5, rtol=1e-5)
+
+
+def test_policy_acting_module_is_used_when_defined(models, tmp_path):
+    """A policy that defines ``acting_module()`` (e.g. a Gaussian actor acting with its mean, no noise) is
+    exported through it: no noise input, its output rescaled to the bounds."""
+    model = CFQL.load(_saved(models["MlpPolicy"], tmp_path))  # a copy: the fixture's model stays as it is
+
+    class MeanActor(nn.Module):
+        takes_noise = False
+
+        def __init__(self, actor):
+            super().__init__()
+            self.actor = actor
+
+        def forward(self, obs):
+            return th.tanh(self.actor(obs, th.zeros(obs.shape[0], 3)))
+
+    model.policy.acting_module = lambda: MeanActor(model.policy.actor)
+    module = exportable_policy(model, noise="input")
+    assert module.input_names() == ["obs"]
+    path = export_policy(model, tmp_path / "mean.pt")
+    obs = observations(model)
+    with th.no_grad():
+        raw = th.tanh(model.policy.actor(th.as_tensor(obs), th.zeros(len(obs), 3))).numpy()
+    np.testing.assert_allclose(run_exported(path, "torchscript", [obs]), LOW + (raw + 1) / 2 * (HIGH - LOW), atol=1e-5)
+
+
+def _saved(model, tmp_path):
+    model.save(tmp_path / "model.zip")
+    return tmp_path / "model.zip"
+
+
+def test_fallback_wraps_the_one_step_actor_and_errors_name_the_problem(models, tmp_path):
+    model = models["MlpPolicy"]
+    assert isinstance(exportable_policy(model).acting, OneStepActor)
+    with pytest.raises(ValueError, match="suffix"):
+        export_policy(model, tmp_path / "policy.bin")
+    with pytest.raises(ValueError, match="noise must be"):
+        export_policy(model, tmp_path / "policy.pt", noise="sampled")
