@@ -5,7 +5,13 @@ Hyperparameter files follow rl-baselines3-zoo's format: one YAML file per algori
 ``policy_kwargs`` and the algorithm's keyword arguments, plus the benchmark keys of
 :data:`RUNNER_DEFAULTS` that the runner reads itself. A key may carry a variant tag after ``@``
 (``cube-single-singletask-task2-v0@hide-orientation``): the env is the part before ``@``, the whole key
-names the run folder and the report's row.
+names the run folder and the report's row. Overrides given on the command line (``--hyperparams``,
+``--n-timesteps``, ``--smoke``) add a tag of their own (:func:`override_tag`), so a run with other
+settings never lands in the folder of one without them.
+
+Each run folder holds ``fingerprint.json``: the full resolved configuration and the dataset file's size
+and SHA-256 (:func:`run_fingerprint`). A folder is reused only when its fingerprint matches the run about
+to start (:func:`check_run_folder`); otherwise :class:`RunConflictError` names the differing keys.
 
 ``policy_kwargs`` is either a YAML mapping or rl-zoo's string form ``"dict(net_arch=[256, 256])"``; the
 string is parsed with :mod:`ast` (keyword arguments must be literals), never evaluated.
@@ -14,6 +20,7 @@ string is parsed with :mod:`ast` (keyword arguments must be literals), never eva
 from __future__ import annotations
 
 import ast
+import hashlib
 import inspect
 import json
 import os
@@ -24,9 +31,10 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 import yaml
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
-ALGO_NAMES = ("cfql", "fql")
 RESULT_FILE = "result.json"
 EVALUATIONS_FILE = "evaluations.npz"
+FINGERPRINT_FILE = "fingerprint.json"
+FINGERPRINT_VERSION = 1
 
 # Keys read by the runner (not passed to the algorithm), with their defaults.
 RUNNER_DEFAULTS: Dict[str, Any] = {
@@ -72,6 +80,24 @@ SMOKE_ONLINE_TIMESTEPS = 200
 
 class HyperparamsError(ValueError):
     """A hyperparameter file or entry is missing or malformed."""
+
+
+class RunConflictError(RuntimeError):
+    """A run folder holds a run of another configuration (or dataset) than the one about to start."""
+
+
+def algo_names() -> List[str]:
+    """The registered algorithm names, in the registry's order (``sb3_cfql.ALGOS``)."""
+    from sb3_cfql.registry import ALGOS
+
+    return list(ALGOS)
+
+
+def algo_class(name: str) -> Any:
+    """The class registered as ``name`` (``sb3_cfql.get_algo``; the error lists the registered names)."""
+    from sb3_cfql.registry import get_algo
+
+    return get_algo(name)
 
 
 # ----------------------------------------------------------------------------------------- files
@@ -137,12 +163,19 @@ def parse_policy_kwargs(value: Any, source: str = "policy_kwargs") -> Dict[str, 
     return out
 
 
-def algo_arg_names() -> List[str]:
-    """Keyword arguments of ``CFQL.__init__`` a hyperparameter file may set."""
-    from sb3_cfql import CFQL
-
-    params = inspect.signature(CFQL.__init__).parameters
-    return sorted(n for n in params if n not in _RESERVED_ALGO_ARGS)
+def algo_arg_names(algo: Optional[str] = None) -> List[str]:
+    """Keyword arguments a hyperparameter file may set: those of ``algo``'s constructor (following
+    ``**kwargs`` up its base classes), or of every registered algorithm when ``algo`` is None."""
+    names: set = set()
+    for name in [algo] if algo else algo_names():
+        for cls in algo_class(name).__mro__:
+            if "__init__" not in vars(cls):
+                continue
+            params = inspect.signature(cls.__init__).parameters
+            names |= {n for n, p in params.items() if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+            if not any(p.kind == p.VAR_KEYWORD for p in params.values()):
+                break
+    return sorted(names - _RESERVED_ALGO_ARGS)
 
 
 def split_env_key(key: str) -> Tuple[str, Optional[str]]:
@@ -164,19 +197,20 @@ def load_hyperparams(algo: str, env_key: str, conf: Optional[str] = None) -> Dic
             f"{env_key!r} has no entry in {path}. Known ids ({len(entries)}): {', '.join(sorted(entries))}"
         )
     cfg = {**RUNNER_DEFAULTS, **entries[env_key]}
-    validate_hyperparams(cfg, f"{path} [{env_key}]")
+    validate_hyperparams(cfg, f"{path} [{env_key}]", algo)
     cfg["policy_kwargs"] = parse_policy_kwargs(cfg.get("policy_kwargs"), f"{path} [{env_key}]")
     cfg["n_timesteps"] = int(float(cfg["n_timesteps"]))
     return cfg
 
 
-def validate_hyperparams(cfg: Dict[str, Any], source: str) -> None:
-    """Reject keys that are neither runner keys nor algorithm arguments (typos would be silently ignored)."""
-    allowed = set(RUNNER_DEFAULTS) | set(algo_arg_names())
-    unknown = sorted(set(cfg) - allowed)
+def validate_hyperparams(cfg: Dict[str, Any], source: str, algo: Optional[str] = None) -> None:
+    """Reject keys that are neither runner keys nor arguments of ``algo`` (of any registered algorithm
+    when None): typos would be silently ignored."""
+    arg_names = algo_arg_names(algo)
+    unknown = sorted(set(cfg) - set(RUNNER_DEFAULTS) - set(arg_names))
     if unknown:
         raise HyperparamsError(
-            f"{source}: unknown keys {unknown}. Runner keys: {sorted(RUNNER_DEFAULTS)}; algorithm arguments: {algo_arg_names()}"
+            f"{source}: unknown keys {unknown}. Runner keys: {sorted(RUNNER_DEFAULTS)}; algorithm arguments: {arg_names}"
         )
 
 
@@ -265,7 +299,13 @@ def dataset_spec(env_id: str, cfg: Dict[str, Any], data_dir: Optional[Union[str,
 
 
 def ensure_dataset(spec: Dict[str, Any], workers: int = 2, progress: bool = True) -> str:
-    """The train file of ``spec``, generated first (with its ``-val`` file) when it does not exist."""
+    """The train file of ``spec``, generated first (with its ``-val`` file) when it does not exist.
+
+    Generation holds a lock beside the file (``<file>.lock``, see
+    :func:`sb3_cfql.data.generate.output_lock`): of several processes that miss the same file, one
+    generates it and the others wait, then use it. A killed generation leaves neither a partial file (the
+    file is written to a temporary name, then renamed) nor a lock that blocks (the OS releases it).
+    """
     path = spec["path"]
     if not spec.get("generate") or os.path.exists(path):
         return path
@@ -273,7 +313,7 @@ def ensure_dataset(spec: Dict[str, Any], workers: int = 2, progress: bool = True
 
     print(
         f"[benchmarks] generating {path} ({spec['episodes']} episodes x {spec['episode_length']} rows, "
-        f"{workers} workers)",
+        f"{workers} workers), or waiting for the process that holds {path}.lock",
         flush=True,
     )
     train_path, _ = generate_dataset(
@@ -285,6 +325,7 @@ def ensure_dataset(spec: Dict[str, Any], workers: int = 2, progress: bool = True
         workers=workers,
         out_dir=spec["out_dir"],
         progress=progress,
+        overwrite=False,  # another process may have generated it while this one waited for the lock
     )
     return train_path
 
@@ -305,6 +346,203 @@ def parse_run_dir(path: Union[str, Path]) -> Tuple[str, str, int]:
     if not match:
         raise ValueError(f"{path} is not a run folder named <env>_<seed>")
     return path.parent.name, match["key"], int(match["seed"])
+
+
+# Keys that change how a run is logged, not what it computes: left out of the automatic tag.
+_UNTAGGED_KEYS = {"data_dir", "log_interval"}
+_SLUG_RE = re.compile(r"^[A-Za-z0-9._-]{1,40}$")
+
+
+def _slug(value: Any) -> str:
+    """A value as it may appear in a folder name: itself when short and plain, else ``h`` + 8 hex digits
+    of its hash."""
+    text = str(value) if isinstance(value, (str, int, float, bool)) or value is None else None
+    if text is not None and _SLUG_RE.match(text):
+        return text
+    return "h" + hashlib.sha256(_canonical(value).encode()).hexdigest()[:8]
+
+
+def override_tag(
+    overrides: Optional[Dict[str, Any]] = None, n_timesteps: Optional[int] = None, smoke: bool = False
+) -> Optional[str]:
+    """The tag that command-line changes add to a run's key: ``smoke``, then ``key=value`` per override
+    (sorted, comma-separated; ``n_timesteps`` for ``--n-timesteps``), e.g.
+    ``confounder=cube-noisy-position,n_timesteps=5000``; None without changes. ``data_dir`` and
+    ``log_interval`` do not change results and add nothing."""
+    items = dict(overrides or {})
+    if n_timesteps is not None:
+        items["n_timesteps"] = int(n_timesteps)
+    if "policy_kwargs" in items:
+        items["policy_kwargs"] = parse_policy_kwargs(items["policy_kwargs"], "--hyperparams")
+    parts = ["smoke"] if smoke else []
+    parts += [f"{k}={_slug(items[k])}" for k in sorted(items) if k not in _UNTAGGED_KEYS]
+    return ",".join(parts) or None
+
+
+def run_key(env_key: str, tag: Optional[str] = None) -> str:
+    """The key naming a run's folder and report row: ``env_key`` with ``tag`` added (``env@tag``, or
+    ``env@variant+tag`` when the hyperparameter file's key has a variant tag already)."""
+    if not tag:
+        return env_key
+    return f"{env_key}+{tag}" if "@" in env_key else f"{env_key}@{tag}"
+
+
+# ------------------------------------------------------------------------------------- fingerprints
+def _canonical(value: Any) -> str:
+    return json.dumps(_plain(value), sort_keys=True, separators=(",", ":"))
+
+
+_DIGESTS: Dict[Tuple[str, int, int], str] = {}
+
+
+def file_sha256(path: Union[str, Path]) -> str:
+    """SHA-256 of a file's content (cached per process by path, size and modification time)."""
+    path = os.path.abspath(os.fspath(path))
+    stat = os.stat(path)
+    key = (path, stat.st_size, stat.st_mtime_ns)
+    if key not in _DIGESTS:
+        digest = hashlib.sha256()
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 22), b""):
+                digest.update(block)
+        _DIGESTS[key] = digest.hexdigest()
+    return _DIGESTS[key]
+
+
+def dataset_fingerprint(path: Union[str, Path]) -> Dict[str, Any]:
+    """``{size, sha256}`` of a dataset file, or ``{missing: True}`` when it is not on disk (an OGBench
+    name that the loader resolves itself, or a file deleted since)."""
+    path = os.path.expanduser(os.fspath(path))
+    if not os.path.isfile(path):
+        return {"missing": True}
+    return {"size": os.path.getsize(path), "sha256": file_sha256(path)}
+
+
+def run_fingerprint(
+    algo: str, key: str, seed: int, cfg: Dict[str, Any], dataset_path: Optional[Union[str, Path]] = None
+) -> Dict[str, Any]:
+    """What a run is: algorithm, run key, env id, seed, every key of the resolved configuration, and the
+    dataset file (size and SHA-256). ``fingerprint`` is the SHA-256 of all of it (canonical JSON).
+
+    :param algo: algorithm name
+    :param key: the run key (:func:`run_key`)
+    :param seed: the seed
+    :param cfg: the resolved configuration (every key; keys added to the runner later are covered too)
+    :param dataset_path: the dataset file, None when not known yet (compared only where both sides know it)
+    """
+    compared = dict(
+        algo=algo.lower(),
+        run=key,
+        env_id=split_env_key(key)[0],
+        seed=int(seed),
+        config=json.loads(_canonical(cfg)),
+        dataset=dataset_fingerprint(dataset_path) if dataset_path is not None else {"missing": True},
+    )
+    return dict(
+        version=FINGERPRINT_VERSION,
+        fingerprint=hashlib.sha256(_canonical(compared).encode()).hexdigest(),
+        compared=compared,
+        dataset_path=None if dataset_path is None else str(dataset_path),
+    )
+
+
+def read_fingerprint(folder: Union[str, Path]) -> Optional[Dict[str, Any]]:
+    """The stored fingerprint of a run folder: ``fingerprint.json``, or for a folder written before
+    fingerprints its ``<key>/config.yml`` alone (``{"compared": {"config": ...}, "legacy": True}``); None
+    when it has neither."""
+    folder = Path(folder)
+    if (folder / FINGERPRINT_FILE).is_file():
+        with open(folder / FINGERPRINT_FILE) as f:
+            return json.load(f)
+    try:
+        key = parse_run_dir(folder)[1]
+    except ValueError:
+        return None
+    config = folder / key / "config.yml"
+    if config.is_file():
+        with open(config) as f:
+            return {"compared": {"config": yaml.safe_load(f) or {}}, "legacy": True}
+    return None
+
+
+_ABSENT = object()
+
+
+def _flatten(value: Any, prefix: str = "") -> Dict[str, Any]:
+    if isinstance(value, dict) and value:
+        out: Dict[str, Any] = {}
+        for k, v in value.items():
+            out.update(_flatten(v, f"{prefix}{k}."))
+        return out
+    return {prefix[:-1]: value}
+
+
+def fingerprint_differences(stored: Dict[str, Any], current: Dict[str, Any]) -> List[Tuple[str, Any, Any]]:
+    """``(key, stored value, current value)`` of every compared entry that differs, keys dotted
+    (``config.alpha``, ``config.policy_kwargs.net_arch``, ``dataset.sha256``); an absent side is
+    :data:`None` in the tuple's text as ``"(absent)"``.
+
+    Not differences: a configuration key absent from the stored side whose current value is its runner
+    default (a key the runner gained after the run; its default keeps the old behaviour), the dataset
+    when either side has no file to compare, and the keys a legacy fingerprint (``config.yml``) lacks.
+    """
+    old, new = stored.get("compared", {}), current["compared"]
+    if stored.get("legacy"):
+        new = {"config": new["config"]}
+    skip_dataset = old.get("dataset", {}).get("missing", True) or new.get("dataset", {}).get("missing", True)
+    flat_old, flat_new = _flatten({k: v for k, v in old.items() if k != "dataset" or not skip_dataset}), \
+        _flatten({k: v for k, v in new.items() if k != "dataset" or not skip_dataset})
+    out = []
+    for k in sorted(set(flat_old) | set(flat_new)):
+        a, b = flat_old.get(k, _ABSENT), flat_new.get(k, _ABSENT)
+        if a == b:
+            continue
+        top = k.split(".")[1] if k.startswith("config.") else None
+        if a is _ABSENT and top in RUNNER_DEFAULTS and new["config"].get(top) == _plain(RUNNER_DEFAULTS[top]):
+            continue
+        out.append((k, "(absent)" if a is _ABSENT else a, "(absent)" if b is _ABSENT else b))
+    return out
+
+
+def check_run_folder(folder: Union[str, Path], current: Dict[str, Any], force: bool = False) -> str:
+    """What to do with a run folder before a run: ``"new"`` (no folder), ``"complete"`` (a finished run
+    of the same fingerprint: reuse it), ``"restart"`` (an unfinished run of the same fingerprint, a
+    folder without any record, or ``force``: clear it and run).
+
+    :raises RunConflictError: the folder holds a run of another fingerprint; the message names the
+        folder and every differing key with both values, and the ways out (``--force``, ``--tag``,
+        another ``--log-folder``)
+    """
+    folder = Path(folder)
+    if not folder.exists():
+        return "new"
+    if force:
+        return "restart"
+    complete = is_complete(folder)
+    stored = read_fingerprint(folder)
+    if stored is None:
+        if not complete:
+            return "restart"
+        diffs = [("fingerprint.json and config.yml", "(absent)", "(this run's configuration)")]
+    elif stored.get("fingerprint") == current["fingerprint"]:
+        return "complete" if complete else "restart"
+    else:
+        diffs = fingerprint_differences(stored, current)
+        if not diffs:
+            return "complete" if complete else "restart"
+    lines = "\n".join(f"  {k}: {_canonical(a) if a != '(absent)' else a} in the folder, "
+                      f"{_canonical(b) if b != '(absent)' else b} now" for k, a, b in diffs)
+    state = "a complete" if complete else "an unfinished"
+    raise RunConflictError(
+        f"{folder} holds {state} run of another configuration; differing keys:\n{lines}\n"
+        "Its results are kept: rerun with --force to replace them, or give the new run its own key "
+        "(--tag NAME) or another --log-folder."
+    )
+
+
+def write_fingerprint(folder: Union[str, Path], fingerprint: Dict[str, Any]) -> None:
+    """Write ``fingerprint.json`` into a run folder (atomically)."""
+    write_json_atomic(Path(folder) / FINGERPRINT_FILE, fingerprint)
 
 
 def is_complete(path: Union[str, Path]) -> bool:

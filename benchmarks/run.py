@@ -12,9 +12,16 @@ Each seed writes ``<log-folder>/<algo>/<env>_<seed>/``:
 - ``<env>.zip``: the trained model; ``<env>/config.yml`` (hyperparameters used) and ``<env>/args.yml``
   (command line), as rl-zoo writes them;
 - ``progress.csv`` and ``log.txt``: SB3's logger output (training losses, updates/s, evaluations);
+- ``fingerprint.json``: the run's full resolved configuration and its dataset file's size and SHA-256,
+  written before training;
 - ``result.json``: written last and atomically; its presence marks the run complete, and a run folder
-  that has one is skipped (``--force`` reruns it). A folder without it (an interrupted run) is cleared
-  and the run starts again.
+  that has one is skipped when its fingerprint matches (``--force`` reruns it). A folder without it (an
+  interrupted run) is cleared and the run starts again. A folder whose fingerprint differs stops the run
+  with the differing keys (:func:`benchmarks.common.check_run_folder`).
+
+``--hyperparams``, ``--n-timesteps`` and ``--smoke`` add a tag to the run's key
+(``<env>@confounder=cube-noisy-position_1``), so their runs get folders and report rows of their own;
+``--tag NAME`` names the variant instead (``--tag ''``: no tag).
 
 The dataset (OGBench's name for the env's family) is generated on demand when missing, see
 :func:`benchmarks.common.dataset_spec`.
@@ -41,22 +48,28 @@ import yaml  # noqa: E402
 warnings.filterwarnings("ignore", message=".*precision lowered by casting to float32.*")
 
 from benchmarks.common import (  # noqa: E402
-    ALGO_NAMES,
     EVALUATIONS_FILE,
     RESULT_FILE,
     SMOKE_ONLINE_TIMESTEPS,
     SMOKE_OVERRIDES,
+    RunConflictError,
+    algo_class,
     algo_kwargs,
+    algo_names,
+    check_run_folder,
     confounder_label,
     dataset_spec,
     ensure_dataset,
-    is_complete,
     load_hyperparams,
     make_confounder,
+    override_tag,
     parse_policy_kwargs,
     run_dir,
+    run_fingerprint,
+    run_key,
     split_env_key,
     validate_hyperparams,
+    write_fingerprint,
     write_json_atomic,
     write_yaml,
 )
@@ -87,7 +100,7 @@ def resolve_config(
     if smoke:
         cfg.update({k: (dict(v) if isinstance(v, dict) else v) for k, v in SMOKE_OVERRIDES.items()})
     if overrides:
-        validate_hyperparams(overrides, "--hyperparams")
+        validate_hyperparams(overrides, "--hyperparams", algo)
         cfg.update(overrides)
         if "policy_kwargs" in overrides:
             cfg["policy_kwargs"] = parse_policy_kwargs(overrides["policy_kwargs"], "--hyperparams")
@@ -143,29 +156,45 @@ def run_one(
     force: bool = False,
     quiet: bool = False,
     args: Optional[Dict[str, Any]] = None,
+    tag: Optional[str] = None,
 ) -> Dict[str, Any]:
-    """Train and evaluate one seed; returns the ``result.json`` content (read back when already complete)."""
+    """Train and evaluate one seed; returns the ``result.json`` content (read back when already complete).
+
+    ``env_key`` is the hyperparameter file's key; the run's key (folder, report row) adds ``tag``, or
+    when ``tag`` is None the :func:`~benchmarks.common.override_tag` of the command-line changes.
+    Raises :class:`~benchmarks.common.RunConflictError` when the folder holds a run of another
+    fingerprint (unless ``force``).
+    """
     import json
 
     algo = algo.lower()
-    if algo not in ALGO_NAMES:
-        raise SystemExit(f"unknown algo {algo!r}: expected one of {ALGO_NAMES}")
-    folder = run_dir(log_folder, algo, env_key, seed)
-    if is_complete(folder) and not force:
-        print(f"[benchmarks] {folder}: complete, skipped", flush=True)
+    if algo not in algo_names():
+        raise SystemExit(f"unknown algo {algo!r}: expected one of {algo_names()}")
+    cfg = resolve_config(algo, env_key, conf, n_timesteps, smoke, overrides)
+    key = run_key(env_key, override_tag(overrides, n_timesteps, smoke) if tag is None else tag)
+    folder = run_dir(log_folder, algo, key, seed)
+    env_id = split_env_key(env_key)[0]
+    spec = dataset_spec(env_id, cfg, data_dir)
+    on_disk = os.path.isfile(os.path.expanduser(spec["path"]))
+    # Checked before any generation: a complete run of the same configuration is reused as it is.
+    state = check_run_folder(folder, run_fingerprint(algo, key, seed, cfg, spec["path"] if on_disk else None), force)
+    if state == "complete":
+        print(f"[benchmarks] {folder}: complete, same fingerprint, skipped", flush=True)
         with open(folder / RESULT_FILE) as f:
             return {**json.load(f), "skipped": True}
-
-    cfg = resolve_config(algo, env_key, conf, n_timesteps, smoke, overrides)
-    env_id, tag = split_env_key(env_key)
-    spec = dataset_spec(env_id, cfg, data_dir)
     dataset_path = ensure_dataset(spec, workers=data_workers, progress=not quiet)
+    fingerprint = run_fingerprint(algo, key, seed, cfg, dataset_path)
+    if not on_disk:  # the dataset can be compared now
+        check_run_folder(folder, fingerprint, force)
 
     if folder.exists():  # an interrupted (or forced) run: start it again from nothing
         shutil.rmtree(folder)
-    (folder / env_key).mkdir(parents=True)
-    write_yaml(folder / env_key / "config.yml", cfg)
-    write_yaml(folder / env_key / "args.yml", args or dict(algo=algo, env=env_key, seed=seed, conf=conf))
+    (folder / key).mkdir(parents=True)
+    write_yaml(folder / key / "config.yml", cfg)
+    write_yaml(folder / key / "args.yml", args or dict(algo=algo, env=env_key, seed=seed, conf=conf))
+    write_fingerprint(folder, {**fingerprint, "recorded": dict(
+        env_key=env_key, conf=conf, device=device, num_threads=num_threads,
+        started_at=datetime.now(timezone.utc).isoformat(timespec="seconds"))})
 
     import torch as th
 
@@ -186,8 +215,7 @@ def run_one(
         frame_stack=frame_stack,
         **env_kwargs,
     )
-    algo_class = {"cfql": sb3_cfql.CFQL, "fql": sb3_cfql.FQL}[algo]
-    model = algo_class(
+    model = algo_class(algo)(
         cfg["policy"],
         train_env,
         dataset=dataset_path,
@@ -211,11 +239,13 @@ def run_one(
     model.learn(cfg["n_timesteps"], callback=callback, log_interval=int(cfg["log_interval"]))
     online = _online_phase(model, cfg, callback, time.perf_counter() - start)
     wall = time.perf_counter() - start
-    model.save(folder / f"{env_key}.zip")
+    model.save(folder / f"{key}.zip")
     eval_env.close()
     train_env.close()
 
-    result = _result(algo, env_key, env_id, tag, seed, cfg, folder, wall, callback.eval_time_s, model, dataset_path)
+    result = _result(algo, key, env_id, split_env_key(key)[1], seed, cfg, folder, wall, callback.eval_time_s, model,
+                     dataset_path)
+    result["fingerprint"] = fingerprint["fingerprint"]
     result.update(online)
     write_json_atomic(folder / RESULT_FILE, result)  # last: marks the run complete
     print(
@@ -289,7 +319,7 @@ def _result(algo, env_key, env_id, tag, seed, cfg, folder, wall, eval_time, mode
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m benchmarks.run", description=__doc__.split("\n")[0])
-    p.add_argument("--algo", required=True, choices=ALGO_NAMES)
+    p.add_argument("--algo", required=True, choices=algo_names())
     p.add_argument("--env", required=True, help="env id (a key of the hyperparameter file, optionally with @tag)")
     p.add_argument("--seeds", type=int, default=1, help="number of seeds (run folders <env>_<seed>)")
     p.add_argument("--first-seed", type=int, default=1, help="first seed (default 1, as rl-zoo's first run id)")
@@ -302,7 +332,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data-dir", default=None, help="dataset folder (default $OGBENCH_DATA_DIR or ~/.ogbench/data)")
     p.add_argument("--data-workers", type=int, default=2, help="worker processes when a dataset is generated")
     p.add_argument("--num-threads", type=int, default=1, help="torch threads (0: leave torch's default)")
-    p.add_argument("--force", action="store_true", help="rerun seeds whose result.json exists")
+    p.add_argument("--force", action="store_true",
+                   help="rerun seeds whose folder exists, complete or not, whatever configuration it holds")
+    p.add_argument("--tag", default=None,
+                   help="variant tag of the run's key (<env>@TAG); default: one naming the command-line changes")
     p.add_argument("--quiet", action="store_true", help="no stdout log table (log.txt and progress.csv are kept)")
     return p
 
@@ -312,8 +345,8 @@ def main(argv: Optional[Sequence[str]] = None) -> List[Dict[str, Any]]:
     overrides = parse_overrides(args.hyperparams)
     results = []
     for seed in range(args.first_seed, args.first_seed + args.seeds):
-        results.append(
-            run_one(
+        try:
+            results.append(run_one(
                 args.algo,
                 args.env,
                 seed,
@@ -329,8 +362,10 @@ def main(argv: Optional[Sequence[str]] = None) -> List[Dict[str, Any]]:
                 force=args.force,
                 quiet=args.quiet,
                 args={**vars(args), "seed": seed, "argv": list(argv) if argv is not None else sys.argv[1:]},
-            )
-        )
+                tag=args.tag,
+            ))
+        except RunConflictError as e:
+            raise SystemExit(f"[benchmarks] {e}") from e
     return results
 
 

@@ -7,9 +7,14 @@ Usage::
 
 ``--envs`` defaults to every key of the first algorithm's hyperparameter file (``--conf cpu``: the CPU suite).
 Each task is one :func:`benchmarks.run.run_one` call in a fresh Ray worker process (``max_calls=1``) and
-writes its own run folder. A run whose ``result.json`` exists is skipped, so an interrupted sweep started
-again only redoes the runs that had not finished (their partial folders are cleared and restarted).
-Datasets are generated once, in this process, before any task starts (no two tasks write the same file).
+writes its own run folder. A run whose ``result.json`` exists and whose ``fingerprint.json`` matches the
+run's configuration and dataset is skipped, so an interrupted sweep started again only redoes the runs
+that had not finished (their partial folders are cleared and restarted). Before anything starts, every
+folder is checked: one that holds a run of another configuration stops the sweep with the differing keys
+(``--force`` reruns it, ``--tag`` or another ``--log-folder`` keeps both). ``--hyperparams``,
+``--n-timesteps`` and ``--smoke`` add a tag to the runs' keys, as in :mod:`benchmarks.run`.
+Datasets are generated once, in this process, before any task starts (and a lock beside each file keeps
+two processes from generating the same one).
 
 Ray: local by default (``ray.init`` starts a cluster with ``--num-cpus`` CPUs on this machine); ``--address
 auto`` joins a running cluster, ``--address ray://HOST:10001`` a remote one through Ray Client (the code
@@ -28,13 +33,18 @@ from typing import Any, Dict, List, Optional, Sequence
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from benchmarks.common import (  # noqa: E402
-    ALGO_NAMES,
+    HyperparamsError,
+    RunConflictError,
+    algo_names,
+    check_run_folder,
     dataset_spec,
     ensure_dataset,
     hyperparams_path,
-    is_complete,
+    override_tag,
     read_hyperparams_file,
     run_dir,
+    run_fingerprint,
+    run_key,
     split_env_key,
 )
 
@@ -42,38 +52,57 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 
 
 def plan_runs(
-    algos: Sequence[str], envs: Sequence[str], seeds: Sequence[int], log_folder: str, force: bool = False
+    algos: Sequence[str],
+    envs: Sequence[str],
+    seeds: Sequence[int],
+    log_folder: str,
+    force: bool = False,
+    conf: Optional[str] = None,
+    n_timesteps: Optional[int] = None,
+    smoke: bool = False,
+    overrides: Optional[Dict[str, Any]] = None,
+    data_dir: Optional[str] = None,
+    tag: Optional[str] = None,
 ) -> List[Dict[str, Any]]:
-    """The grid, in order, each run with its folder and whether it is already complete (skipped)."""
+    """The grid, in order: each run with its key, folder, resolved configuration, dataset spec and
+    ``state`` (:func:`benchmarks.common.check_run_folder`: ``new``, ``complete``, ``restart``, or
+    ``conflict`` with the message in ``conflict``); ``done`` is True for the complete runs (skipped)."""
+    from benchmarks.run import resolve_config
+
     runs = []
     for env_key in envs:
         for algo in algos:
+            cfg = resolve_config(algo, env_key, conf, n_timesteps, smoke, overrides)
+            run_tag = override_tag(overrides, n_timesteps, smoke) if tag is None else tag
+            key = run_key(env_key, run_tag)
+            spec = dataset_spec(split_env_key(env_key)[0], cfg, data_dir)
+            dataset = spec["path"] if os.path.isfile(os.path.expanduser(spec["path"])) else None
             for seed in seeds:
-                folder = run_dir(log_folder, algo, env_key, seed)
-                runs.append(dict(algo=algo, env=env_key, seed=int(seed), folder=str(folder),
-                                 done=is_complete(folder) and not force))
+                folder = run_dir(log_folder, algo, key, seed)
+                try:
+                    state, conflict = check_run_folder(folder, run_fingerprint(algo, key, seed, cfg, dataset), force), None
+                except RunConflictError as e:
+                    state, conflict = "conflict", str(e)
+                runs.append(dict(algo=algo, env=env_key, key=key, tag=run_tag or "", seed=int(seed), folder=str(folder), cfg=cfg,
+                                 spec=spec, state=state, conflict=conflict, done=state == "complete"))
     return runs
 
 
-def prepare_datasets(
-    runs: Sequence[Dict[str, Any]],
-    conf: Optional[str],
-    smoke: bool,
-    overrides: Optional[Dict[str, Any]],
-    data_dir: Optional[str],
-    workers: int,
-) -> List[str]:
+def prepare_datasets(runs: Sequence[Dict[str, Any]], workers: int) -> List[str]:
     """Generate the missing datasets of the pending runs, once each, before any task starts."""
-    from benchmarks.run import resolve_config
-
-    done: Dict[str, Dict[str, Any]] = {}
+    specs: Dict[str, Dict[str, Any]] = {}
     for run in runs:
-        if run["done"]:
-            continue
-        cfg = resolve_config(run["algo"], run["env"], conf, None, smoke, overrides)
-        spec = dataset_spec(split_env_key(run["env"])[0], cfg, data_dir)
-        done.setdefault(spec["path"], spec)
-    return [ensure_dataset(spec, workers=workers) for spec in done.values()]
+        if not run["done"]:
+            specs.setdefault(run["spec"]["path"], run["spec"])
+    return [ensure_dataset(spec, workers=workers) for spec in specs.values()]
+
+
+def _has_file(algo: str, conf: Optional[str]) -> bool:
+    try:
+        hyperparams_path(algo, conf)
+    except HyperparamsError:
+        return False
+    return True
 
 
 def _ray_task(kwargs: Dict[str, Any]) -> Dict[str, Any]:
@@ -84,7 +113,8 @@ def _ray_task(kwargs: Dict[str, Any]) -> Dict[str, Any]:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m benchmarks.sweep", description=__doc__.split("\n")[0])
-    p.add_argument("--algos", nargs="+", default=list(ALGO_NAMES), choices=ALGO_NAMES)
+    p.add_argument("--algos", nargs="+", default=None, choices=algo_names(),
+                   help="registered algorithms (sb3_cfql.ALGOS; default: those with a hyperparameter file for --conf)")
     p.add_argument("--envs", nargs="+", default=None, help="env keys (default: every key of the hyperparameter file)")
     p.add_argument("--seeds", type=int, default=2, help="number of seeds per (algo, env)")
     p.add_argument("--first-seed", type=int, default=1)
@@ -101,7 +131,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gpus-per-run", type=float, default=0.0, help="Ray num_gpus of each task (e.g. 0.25)")
     p.add_argument("--num-threads", type=int, default=1, help="torch threads inside each run")
     p.add_argument("--data-workers", type=int, default=None, help="processes generating datasets (default: --num-cpus or 2)")
-    p.add_argument("--force", action="store_true", help="rerun complete runs too")
+    p.add_argument("--force", action="store_true", help="rerun complete runs too, whatever configuration they hold")
+    p.add_argument("--tag", default=None,
+                   help="variant tag of every run's key (<env>@TAG); default: one naming the command-line changes")
     return p
 
 
@@ -110,9 +142,19 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     from benchmarks.run import parse_overrides
 
     overrides = parse_overrides(args.hyperparams)
+    if not args.algos:
+        args.algos = [a for a in algo_names() if _has_file(a, args.conf)]
     envs = args.envs or list(read_hyperparams_file(hyperparams_path(args.algos[0], args.conf)))
     seeds = range(args.first_seed, args.first_seed + args.seeds)
-    runs = plan_runs(args.algos, envs, seeds, args.log_folder, args.force)
+    runs = plan_runs(args.algos, envs, seeds, args.log_folder, args.force, conf=args.conf, n_timesteps=args.n_timesteps,
+                     smoke=args.smoke, overrides=overrides, data_dir=args.data_dir, tag=args.tag)
+    conflicts = [r for r in runs if r["state"] == "conflict"]
+    if conflicts:
+        for r in conflicts:
+            print(f"[sweep] {r['conflict']}", flush=True)
+        print(f"[sweep] {len(conflicts)} run folder(s) hold runs of another configuration; nothing was started",
+              flush=True)
+        return 2
     pending = [r for r in runs if not r["done"]]
     print(f"[sweep] {len(runs)} runs: {len(runs) - len(pending)} complete (skipped), {len(pending)} to run", flush=True)
     for r in runs:
@@ -121,7 +163,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if not pending:
         return 0
     start = time.perf_counter()
-    prepare_datasets(pending, args.conf, args.smoke, overrides, args.data_dir, args.data_workers or args.num_cpus or 2)
+    prepare_datasets(pending, args.data_workers or args.num_cpus or 2)
 
     import ray
 
@@ -150,7 +192,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         kwargs = dict(algo=r["algo"], env_key=r["env"], seed=r["seed"], conf=args.conf, log_folder=log_folder,
                       n_timesteps=args.n_timesteps, device=args.device, smoke=args.smoke, overrides=overrides,
                       data_dir=data_dir, num_threads=args.num_threads or None, data_workers=1,
-                      force=args.force, quiet=True,
+                      force=args.force, quiet=True, tag=r["tag"],
                       args=dict(sweep=list(argv) if argv is not None else sys.argv[1:], seed=r["seed"]))
         refs[task.remote(kwargs)] = r
     failures = []

@@ -175,11 +175,12 @@ def test_complete_run_is_skipped_and_incomplete_run_restarts(tiny_run):
 
 
 def test_sweep_plan_skips_exactly_the_complete_runs(tiny_run):
-    runs = sweep.plan_runs(["cfql", "fql"], ["cube-single-singletask-task2-v0"], [1, 2], str(tiny_run["logs"]))
+    same = dict(conf=tiny_run["conf"], data_dir=str(tiny_run["tmp"] / "data"))
+    runs = sweep.plan_runs(["cfql", "fql"], ["cube-single-singletask-task2-v0"], [1, 2], str(tiny_run["logs"]), **same)
     assert [(r["algo"], r["seed"], r["done"]) for r in runs] == [
         ("cfql", 1, True), ("cfql", 2, False), ("fql", 1, False), ("fql", 2, False)]
     assert not any(r["done"] for r in sweep.plan_runs(["cfql"], ["cube-single-singletask-task2-v0"], [1],
-                                                        str(tiny_run["logs"]), force=True))
+                                                        str(tiny_run["logs"]), force=True, **same))
 
 
 # ------------------------------------------------------------------------------------------ report

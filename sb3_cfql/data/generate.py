@@ -38,10 +38,12 @@ Command line::
 from __future__ import annotations
 
 import argparse
+import contextlib
+import fcntl
 import multiprocessing
 import os
 import sys
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -423,6 +425,26 @@ def save_dataset(path: str, arrays: Dict[str, np.ndarray], format: str = "npz", 
     return path
 
 
+@contextlib.contextmanager
+def output_lock(path: str) -> Iterator[None]:
+    """Hold an exclusive ``fcntl.flock`` on ``path + ".lock"`` (created beside ``path``) while writing it.
+
+    One writer per file at a time; the others wait. The OS releases the lock when its process dies, so
+    a killed generation never blocks the next one; the empty ``.lock`` file stays (removing it would let
+    two processes lock two different files of the same name).
+
+    :param path: the file about to be written.
+    """
+    lock_path = os.fspath(path) + ".lock"
+    os.makedirs(os.path.dirname(os.path.abspath(lock_path)), exist_ok=True)
+    with open(lock_path, "a") as f:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+
+
 def generate_dataset(
     env: str,
     dataset_type: str = "play",
@@ -436,6 +458,7 @@ def generate_dataset(
     progress: bool = True,
     shadow_size: Optional[int] = None,
     format: str = "npz",
+    overwrite: bool = True,
 ) -> Tuple[str, str]:
     """Generate an OGBench dataset and its validation file, e.g. ``cube-single-play-v0.npz``.
 
@@ -452,6 +475,8 @@ def generate_dataset(
     :param progress: show a progress bar.
     :param shadow_size: shadow map size for pixels (``None``: OGBench's render settings).
     :param format: file format passed to :func:`save_dataset`.
+    :param overwrite: regenerate files that exist; with False, files that exist once the lock is held
+        (another process generated them while this one waited) are returned as they are.
     :return: ``(train_path, val_path)`` (``val_path`` is not written when ``val_episodes == 0``).
     """
     family = _check_family(env)
@@ -467,21 +492,29 @@ def generate_dataset(
     # Train and validation episodes in one pass (one pool of workers, one progress bar), each
     # split from its own seed stream; every episode has exactly episode_length rows.
     seeds = episode_seeds(seed, _TRAIN_STREAM, episodes) + episode_seeds(seed, _VAL_STREAM, val_episodes)
-    arrays = collect_episodes(
-        family,
-        dataset_type,
-        seeds,
-        pixels=pixels,
-        episode_length=episode_length,
-        workers=workers,
-        shadow_size=shadow_size,
-        progress=progress,
-        desc=name,
-    )
-    split = episodes * int(episode_length)
-    save_dataset(train_path, {k: v[:split] for k, v in arrays.items()}, format=format)
-    if val_episodes > 0:
-        save_dataset(val_path, {k: v[split:] for k, v in arrays.items()}, format=format)
+    # One generation per file: the lock is held from collection to the last write (see output_lock).
+    with output_lock(train_path):
+        if not overwrite and os.path.exists(train_path) and (val_episodes == 0 or os.path.exists(val_path)):
+            return train_path, val_path
+        for stale in (train_path + ".tmp", val_path + ".tmp"):  # left by a killed writer
+            if os.path.exists(stale):
+                os.remove(stale)
+        arrays = collect_episodes(
+            family,
+            dataset_type,
+            seeds,
+            pixels=pixels,
+            episode_length=episode_length,
+            workers=workers,
+            shadow_size=shadow_size,
+            progress=progress,
+            desc=name,
+        )
+        split = episodes * int(episode_length)
+        # The train file last: once it exists, so does its validation file.
+        if val_episodes > 0:
+            save_dataset(val_path, {k: v[split:] for k, v in arrays.items()}, format=format)
+        save_dataset(train_path, {k: v[:split] for k, v in arrays.items()}, format=format)
     return train_path, val_path
 
 
