@@ -13,8 +13,23 @@ from sb3_cfql.data.ogbench_data import _is_registered_env, ogbench_env_id
 class IsSuccessWrapper(gymnasium.Wrapper):
     """Copy OGBench's ``info["success"]`` to ``info["is_success"]`` (bool), which SB3's callbacks read.
 
+    Also declares ``render_mode = "rgb_array"`` and ``metadata["render_fps"]`` (one frame per control step):
+    OGBench's envs render RGB arrays whatever ``render_mode`` they are given, and SB3's ``VecVideoRecorder``
+    (rl-zoo3's ``record_video``) and Gymnasium's ``RecordVideo`` check both.
+
     :param env: the OGBench environment
     """
+
+    def __init__(self, env: gymnasium.Env):
+        super().__init__(env)
+        dt = getattr(env.unwrapped, "control_timestep", None)
+        dt = dt() if callable(dt) else dt
+        fps = round(1.0 / dt) if isinstance(dt, (int, float)) and dt > 0 else 30
+        self.metadata = {**env.metadata, "render_modes": ["rgb_array"], "render_fps": fps}
+
+    @property
+    def render_mode(self) -> str:
+        return "rgb_array"
 
     def step(self, action: Any) -> Tuple[Any, SupportsFloat, bool, bool, Dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)

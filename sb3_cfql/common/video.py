@@ -42,19 +42,14 @@ def _make_video_env(env_id: str, env_kwargs: Optional[Dict[str, Any]]) -> gym.En
 
 
 def frames_per_second(env: gym.Env) -> int:
-    """The env's ``metadata["render_fps"]``, else ``1 / control_timestep`` (OGBench: 20), else 30.
+    """The env's ``metadata["render_fps"]`` (OGBench envs from :func:`sb3_cfql.make_env`: 20, one frame per
+    control step), else 30.
 
     :param env: the env to be recorded
     :return: frames per second of the video
     """
     fps = (env.metadata or {}).get("render_fps")
-    if fps:
-        return int(round(fps))
-    dt = getattr(env.unwrapped, "control_timestep", None)
-    dt = dt() if callable(dt) else dt  # a method in OGBench's MuJoCo envs
-    if isinstance(dt, (int, float)) and dt > 0:
-        return max(1, int(round(1.0 / dt)))
-    return DEFAULT_FPS
+    return int(round(fps)) if fps else DEFAULT_FPS
 
 
 def _frame(env: gym.Env) -> np.ndarray:
