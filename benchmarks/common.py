@@ -468,11 +468,13 @@ def read_fingerprint(folder: Union[str, Path]) -> Optional[Dict[str, Any]]:
 _ABSENT = object()
 
 
-def _flatten(value: Any, prefix: str = "") -> Dict[str, Any]:
-    if isinstance(value, dict) and value:
+def flatten_dict(value: Any, prefix: str = "") -> Dict[str, Any]:
+    """Nested mappings as one mapping of dotted keys (``{"a": {"b": 1}}`` -> ``{"a.b": 1}``); lists and
+    empty mappings are values."""
+    if isinstance(value, dict) and (value or not prefix):
         out: Dict[str, Any] = {}
         for k, v in value.items():
-            out.update(_flatten(v, f"{prefix}{k}."))
+            out.update(flatten_dict(v, f"{prefix}{k}."))
         return out
     return {prefix[:-1]: value}
 
@@ -489,9 +491,9 @@ def fingerprint_differences(stored: Dict[str, Any], current: Dict[str, Any]) -> 
     old, new = stored.get("compared", {}), current["compared"]
     if stored.get("legacy"):
         new = {"config": new["config"]}
-    skip_dataset = old.get("dataset", {}).get("missing", True) or new.get("dataset", {}).get("missing", True)
-    flat_old, flat_new = _flatten({k: v for k, v in old.items() if k != "dataset" or not skip_dataset}), \
-        _flatten({k: v for k, v in new.items() if k != "dataset" or not skip_dataset})
+    skip_dataset = not (old.get("dataset") or {}).get("sha256") or not (new.get("dataset") or {}).get("sha256")
+    flat_old, flat_new = flatten_dict({k: v for k, v in old.items() if k != "dataset" or not skip_dataset}), \
+        flatten_dict({k: v for k, v in new.items() if k != "dataset" or not skip_dataset})
     out = []
     for k in sorted(set(flat_old) | set(flat_new)):
         a, b = flat_old.get(k, _ABSENT), flat_new.get(k, _ABSENT)
