@@ -189,10 +189,10 @@ def test_h5_missing_or_corrupt_file_raises_dataset_error(tmp_path):
     with pytest.raises(DatasetError, match="no such file"):
         load_h5_dataset(tmp_path / "none.h5")
     (tmp_path / "junk.h5").write_bytes(b"not hdf5")
-    with pytest.raises(DatasetError, match=r"junk\.h5.*not a readable HDF5"):
+    with pytest.raises(DatasetError, match=r"junk\.h5: expected an HDF5 file \(suffix '\.h5'\), found not a file kind"):
         load_h5_dataset(tmp_path / "junk.h5")
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
-    with pytest.raises(DatasetError, match=r"junk\.npz.*not an npz"):
+    with pytest.raises(DatasetError, match=r"junk\.npz: expected an \.npz \(zip\) archive"):
         convert_npz_to_h5(tmp_path / "junk.npz")
 
 

@@ -66,14 +66,99 @@ def test_resolve_dataset_path_drops_the_task_and_adds_val(tmp_path):
     assert resolve_dataset_path(NAME, tmp_path, split="val") == tmp_path / "cube-single-play-v0-val.npz"
 
 
-def test_missing_file_says_where_and_how_to_get_it(tmp_path):
+# --- a missing OGBench file is downloaded with ogbench.download_datasets --------------------------------
+
+
+@pytest.fixture
+def served(tmp_path):
+    """A local HTTP server (127.0.0.1) serving generated OGBench files, as OGBench's dataset server does."""
+    import functools
+    import http.server
+    import threading
+
+    root = tmp_path / "server"
+    root.mkdir()
+    make_ogbench_npz(root / "cube-single-play-v0.npz", 3, 20)
+    handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(root))
+    handler.log_message = lambda *args: None
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    yield root, f"http://127.0.0.1:{server.server_address[1]}"
+    server.shutdown()
+    server.server_close()
+
+
+def test_missing_file_is_downloaded_into_the_dataset_folder(served, tmp_path, cube_env, monkeypatch, capfd):
+    import ogbench.utils
+
+    root, url = served
+    monkeypatch.setattr(ogbench.utils, "DATASET_URL", url)
+    folder = tmp_path / "data"
+    train, val = load_ogbench(NAME, dataset_dir=folder, env=cube_env)
+    assert sorted(p.name for p in folder.iterdir()) == ["cube-single-play-v0-val.npz", "cube-single-play-v0.npz"]
+    assert (folder / "cube-single-play-v0.npz").read_bytes() == (root / "cube-single-play-v0.npz").read_bytes()
+    assert len(train) == 60 and len(val) == 20 and train.source == str(folder / "cube-single-play-v0.npz")
+    err = capfd.readouterr().err
+    assert "cube-single-play-v0.npz" in err and "100%" in err  # OGBench's own progress bar
+
+
+def test_download_uses_ogbench_download_datasets_with_the_folder(tmp_path, cube_env, monkeypatch):
+    calls = []
+
+    def fake_download(names, dataset_dir):
+        calls.append((list(names), dataset_dir))
+        make_ogbench_npz(os.path.join(dataset_dir, names[0] + ".npz"), 3, 20)
+
+    monkeypatch.setattr(ogbench, "download_datasets", fake_download)
+    monkeypatch.setenv("OGBENCH_DATA_DIR", str(tmp_path))
+    path = resolve_dataset_path(NAME)
+    assert path == tmp_path / "cube-single-play-v0.npz" and path.is_file()
+    assert calls == [(["cube-single-play-v0"], str(tmp_path))]
+    resolve_dataset_path(NAME)  # present now: no second download
+    assert len(calls) == 1
+
+
+@pytest.mark.parametrize("server", ["refused", "404"])
+def test_failed_download_names_the_file_the_folder_and_the_generator(served, tmp_path, monkeypatch, server):
+    import socket
+
+    import ogbench.utils
+
+    if server == "refused":
+        with socket.socket() as sock:  # a port nobody listens on
+            sock.bind(("127.0.0.1", 0))
+            url = f"http://127.0.0.1:{sock.getsockname()[1]}"
+    else:
+        url = served[1] + "/missing"
+    monkeypatch.setattr(ogbench.utils, "DATASET_URL", url)
+    folder = tmp_path / "data"
     with pytest.raises(DatasetError) as error:
-        resolve_dataset_path(NAME, tmp_path)
+        load_ogbench_dataset("visual-cube-single-play-singletask-task1-v0", dataset_dir=folder)
+    message = str(error.value)
+    assert "visual-cube-single-play-v0.npz is not in " + str(folder) in message
+    assert "download_datasets" in message and "failed" in message
+    assert "offline" in message and "cannot download" not in message
+    assert f"python -m sb3_cfql.data.generate --env cube-single --dataset-type play --pixels --out {folder}" in message
+    assert list(folder.iterdir()) == []  # no partial download left behind
+
+
+def test_download_can_be_turned_off(tmp_path, monkeypatch):
+    monkeypatch.setattr(ogbench, "download_datasets", lambda *a, **k: pytest.fail("must not download"))
+    with pytest.raises(DatasetError, match="Automatic download is off") as error:
+        resolve_dataset_path(NAME, tmp_path, download=False)
     message = str(error.value)
     assert str(tmp_path / "cube-single-play-v0.npz") in message
-    assert "cannot download" in message
-    assert "python -m sb3_cfql.data.generate --env cube-single" in message
-    assert "ogbench.download_datasets" in message
+    assert "python -m sb3_cfql.data.generate --env cube-single" in message and "ogbench.download_datasets" in message
+    monkeypatch.setenv("SB3_CFQL_DOWNLOAD", "0")
+    with pytest.raises(DatasetError, match="Automatic download is off"):
+        resolve_dataset_path(NAME, tmp_path)
+
+
+def test_explicit_missing_path_is_not_downloaded(tmp_path, monkeypatch):
+    monkeypatch.setattr(ogbench, "download_datasets", lambda *a, **k: pytest.fail("must not download"))
+    with pytest.raises(DatasetError, match="file not found"):
+        load_ogbench_dataset(tmp_path / "cube-single-play-v0.npz")
 
 
 def test_default_dataset_dir_follows_the_environment_variable(tmp_path, monkeypatch):
@@ -109,13 +194,20 @@ def test_post_rewards_use_the_next_row(tmp_path, cube_env):
 
 
 def test_compact_layout_valids_and_clipped_actions(raw, cube_env):
-    arrays = dict(raw, actions=raw["actions"] * 2.0)
+    arrays = dict(raw, actions=np.sign(raw["actions"]))  # on the bounds of the env's Box(-1, 1)
     dataset = ogbench_dataset_from_arrays(arrays, NAME, "arrays", env=cube_env)
     assert len(dataset) == 60 and dataset.num_transitions == 57
     np.testing.assert_array_equal(dataset.valids, raw["terminals"] == 0)
     assert np.abs(dataset.actions).max() == np.float32(ACTION_CLIP)
     assert dataset.observations is arrays["observations"]  # not copied
     assert dataset.info == {}
+
+
+def test_actions_outside_the_env_bounds_are_rejected_not_clipped(raw, cube_env):
+    arrays = dict(raw, actions=raw["actions"] * 2.0)
+    row, col = np.argwhere(np.abs(arrays["actions"]) > 1.0)[0]
+    with pytest.raises(DatasetError, match=rf"arrays: key 'actions' value .* at row {row}, dim {col} lies outside the action bounds \[-1, 1\]"):
+        ogbench_dataset_from_arrays(arrays, NAME, "arrays", env=cube_env)
 
 
 def test_keep_info_keeps_qpos(raw, cube_env):
@@ -263,7 +355,7 @@ def test_zero_rows(raw, tmp_path, cube_env):
 def test_empty_file(tmp_path, cube_env):
     path = tmp_path / "cube-single-play-v0.npz"
     path.write_bytes(b"")
-    with pytest.raises(DatasetError, match="cannot read") as error:
+    with pytest.raises(DatasetError, match=r"expected an \.npz \(zip\) archive .* found an empty file") as error:
         load_ogbench_dataset(path, env=cube_env, env_name=NAME)
     assert str(path) in str(error.value)
 

@@ -24,13 +24,17 @@ from typing import Any, Callable, Dict, Mapping, Optional, Union
 import numpy as np
 from gymnasium import spaces
 
+from sb3_cfql.data.checks import (  # noqa: F401  (ACTION_CLIP, BOUNDS_TOLERANCE: re-exported)
+    ACTION_CLIP,
+    BOUNDS_TOLERANCE,
+    SUFFIX_KINDS,
+    check_finite,
+    policy_actions,
+    read_h5_arrays,
+    read_npz_arrays,
+    write_h5,
+)
 from sb3_cfql.data.dataset import DatasetError, OfflineDataset
-
-#: Actions are clipped to this magnitude after rescaling (``atanh`` of the squashed policy stays finite).
-ACTION_CLIP = 1.0 - 1e-5
-#: Tolerance for actions lying outside the action space's bounds.
-BOUNDS_TOLERANCE = 1e-6
-_CHECK_ROWS = 65536
 
 Source = Union[str, os.PathLike, Mapping[str, Any], Any]
 
@@ -49,27 +53,13 @@ def _open_source(source: Source, name: str) -> Dict[str, Any]:
         return dict(source)
     if isinstance(source, (str, os.PathLike)):
         path = Path(os.path.expanduser(str(source)))
-        suffix = path.suffix.lower()
-        if suffix == ".npz":
-            if not path.is_file():
-                raise DatasetError(f"{path}: no such file (expected an .npz dataset)")
-            try:
-                with np.load(path, allow_pickle=False) as npz:
-                    return {key: npz[key] for key in npz.files}
-            except (OSError, ValueError, EOFError) as exc:
-                raise DatasetError(f"{path}: cannot read the file as an .npz archive: {exc}") from exc
-        if suffix in (".h5", ".hdf5"):
-            if not path.is_file():
-                raise DatasetError(f"{path}: no such file (expected a D4RL-style HDF5 dataset)")
-            import h5py
-
-            try:
-                with h5py.File(path, "r") as h5:
-                    return {key: h5[key][()] for key in h5.keys() if isinstance(h5[key], h5py.Dataset)}
-            except OSError as exc:
-                raise DatasetError(f"{path}: not a readable HDF5 file: {exc}") from exc
+        kind = SUFFIX_KINDS.get(path.suffix.lower())
+        if kind == "zip":
+            return read_npz_arrays(path)
+        if kind == "hdf5":
+            return read_h5_arrays(path)[0]
         if path.exists():  # Minari ids look like paths ("D4RL/door/human-v2") but are not files
-            raise DatasetError(f"{path}: unsupported file type {suffix!r}; expected .npz, .h5 or .hdf5")
+            raise DatasetError(f"{path}: unsupported file type {path.suffix!r}; expected one of {sorted(SUFFIX_KINDS)}")
         return minari_to_arrays(_load_minari(str(source)), name)
     if hasattr(source, "iterate_episodes"):
         return minari_to_arrays(source, name)
@@ -138,17 +128,6 @@ def _flags(arrays: Mapping[str, Any], key: str, n: int, name: str) -> Optional[n
     return value
 
 
-def _check_finite(array: Any, name: str, key: str) -> None:
-    if not np.issubdtype(np.dtype(array.dtype), np.floating):
-        return
-    for start in range(0, array.shape[0], _CHECK_ROWS):
-        block = np.asarray(array[start : start + _CHECK_ROWS])
-        finite = np.isfinite(block)
-        if not finite.all():
-            row = start + int(np.argwhere(~finite)[0][0])
-            raise DatasetError(f"{name}: key {key!r} has NaN or inf values (first at row {row}); expected finite values")
-
-
 def _check_observations(array: Any, key: str, n: int, space: Optional[spaces.Space], name: str) -> Any:
     shape = tuple(getattr(array, "shape", ()))
     if len(shape) < 2 or shape[0] != n:
@@ -158,40 +137,22 @@ def _check_observations(array: Any, key: str, n: int, space: Optional[spaces.Spa
             raise DatasetError(f"{name}: observation space {space} is not supported by the generic loader; expected a Box")
         if tuple(space.shape) != shape[1:]:
             raise DatasetError(f"{name}: key {key!r} rows have shape {shape[1:]}; the observation space is {space}")
-    _check_finite(array, name, key)
+    check_finite(array, name, key)
     if isinstance(array, np.ndarray) and np.issubdtype(array.dtype, np.floating) and array.dtype != np.float32:
         array = array.astype(np.float32)
     return array
 
 
 def rescale_actions(actions: np.ndarray, action_space: Optional[spaces.Space], name: str = "<arrays>") -> np.ndarray:
-    """Map actions from the Box bounds to [-1, 1] and clip to ``±(1 - 1e-5)``.
+    """Map actions from the Box bounds to [-1, 1] and clip to ``±(1 - 1e-5)``; actions outside the bounds
+    are rejected (``sb3_cfql.data.checks.policy_actions``, shared by every loader).
 
     :param actions: ``(N, action_dim)`` actions in the environment's units
     :param action_space: the env's Box action space; ``None`` means the actions are already in [-1, 1]
     :param name: description used in error messages
     :return: float32 rescaled actions
     """
-    actions = np.asarray(actions, dtype=np.float64)
-    if action_space is None:
-        low, high = -np.ones(actions.shape[1:]), np.ones(actions.shape[1:])
-    else:
-        if not isinstance(action_space, spaces.Box):
-            raise DatasetError(f"{name}: action space {action_space} is not a Box; offline continuous control needs Box actions")
-        if tuple(action_space.shape) != actions.shape[1:]:
-            raise DatasetError(f"{name}: key 'actions' rows have shape {actions.shape[1:]}; the action space is {action_space}")
-        low, high = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
-        if not (np.isfinite(low).all() and np.isfinite(high).all()):
-            raise DatasetError(f"{name}: action space {action_space} has infinite bounds; they cannot be rescaled to [-1, 1]")
-    outside = (actions < low - BOUNDS_TOLERANCE) | (actions > high + BOUNDS_TOLERANCE)
-    if outside.any():
-        row, col = np.argwhere(outside)[0]
-        raise DatasetError(
-            f"{name}: key 'actions' value {actions[row, col]:.6g} at row {row}, dim {col} lies outside the action "
-            f"bounds [{low[col]:.6g}, {high[col]:.6g}]" + ("" if action_space is not None else " (no action space given: expected [-1, 1])")
-        )
-    scaled = 2.0 * (actions - low) / (high - low) - 1.0
-    return np.clip(scaled, -ACTION_CLIP, ACTION_CLIP).astype(np.float32)
+    return policy_actions(np.asarray(actions, dtype=np.float64), action_space, name)
 
 
 def load_offline_dataset(
@@ -228,14 +189,13 @@ def load_offline_dataset(
         raise DatasetError(f"{name}: key 'actions' has 0 rows; expected a non-empty dataset")
     if not np.issubdtype(actions.dtype, np.number):
         raise DatasetError(f"{name}: key 'actions' is {actions.dtype}; expected float (N, action_dim)")
-    _check_finite(actions.astype(np.float64, copy=False), name, "actions")
     actions = rescale_actions(actions, action_space, name)
 
     rewards = np.asarray(arrays["rewards"])
     if rewards.shape != (n,):
         raise DatasetError(f"{name}: key 'rewards' has shape {rewards.shape}; expected ({n},) (1-D, one per row)")
     rewards = rewards.astype(np.float32)
-    _check_finite(rewards, name, "rewards")
+    check_finite(rewards, name, "rewards")
 
     terminals = _flags(arrays, "terminals", n, name)
     timeouts = _flags(arrays, "timeouts", n, name)
@@ -250,7 +210,7 @@ def load_offline_dataset(
     if masks is None:
         masks = 1.0 - terminals.astype(np.float32)
     else:
-        _check_finite(masks.astype(np.float64), name, "masks")
+        check_finite(masks.astype(np.float64), name, "masks")
         masks = masks.astype(np.float32)
 
     ends = np.zeros(n, dtype=bool)
@@ -338,9 +298,7 @@ def save_d4rl_h5(path: Union[str, os.PathLike], arrays: Mapping[str, Any], compr
     :param compression: ``None``, ``"gzip"`` or ``"lzf"``
     :return: the path written
     """
-    from sb3_cfql.data.hdf5 import save_h5
-
     for key in ("observations", "actions", "rewards"):
         if key not in arrays:
             raise DatasetError(f"{path}: cannot write a D4RL file without key {key!r}")
-    return save_h5(path, arrays, compression=compression, attrs={"layout": "d4rl"})
+    return write_h5(path, arrays, compression=compression, attrs={"layout": "d4rl"})

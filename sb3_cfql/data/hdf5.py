@@ -15,105 +15,48 @@ converts ``IN.npz`` (and ``IN-val.npz`` when it exists) to ``.h5`` files next to
 from __future__ import annotations
 
 import argparse
+import hashlib
 import os
 import zipfile
 from pathlib import Path
-from typing import Any, Dict, Iterator, Mapping, Optional, Tuple, Union
+from typing import Any, Dict, Iterator, Optional, Tuple, Union
 
 import numpy as np
-
-from sb3_cfql.data.dataset import DatasetError, OfflineDataset
 
 try:  # h5py is a hard dependency of the package; the import is guarded for a clear message.
     import h5py
 except ImportError as exc:  # pragma: no cover - exercised only without h5py
     raise ImportError("sb3_cfql.data.hdf5 needs h5py: `pip install h5py`") from exc
 
+from sb3_cfql.common.save_util import atomic_write
+from sb3_cfql.data.checks import (  # noqa: F401  (chunking names: re-exported)
+    CHECKSUM_ATTR,
+    COMPRESSIONS,
+    DEFAULT_CHUNK_BYTES,
+    FORMAT_ATTR,
+    check_compression,
+    check_file,
+    create_h5_dataset,
+    default_chunk_rows,
+    is_ogbench_layout,
+    read_h5_arrays,
+    val_path,
+    verify_h5_checksums,
+    write_h5,
+)
+from sb3_cfql.data.dataset import DatasetError, OfflineDataset
+from sb3_cfql.data.generic import load_offline_dataset
+from sb3_cfql.data.ogbench_data import _dataset_name_from_file, ogbench_dataset_from_arrays
+
 PathLike = Union[str, os.PathLike]
 
-#: Bytes targeted per chunk when ``chunk_rows`` is not given. Random single-row reads of a
-#: compressed file decompress a whole chunk, so chunks are kept small (see docs/datasets.md).
-DEFAULT_CHUNK_BYTES = 64 * 1024
 #: Raw-data chunk cache per open dataset (HDF5's default is 1 MiB).
 DEFAULT_CACHE_BYTES = 64 * 1024 * 1024
-COMPRESSIONS = (None, "gzip", "lzf")
-_FORMAT_ATTR = "sb3_cfql_format"
 
 
-def default_chunk_rows(row_shape: Tuple[int, ...], dtype: np.dtype, chunk_bytes: int = DEFAULT_CHUNK_BYTES) -> int:
-    """Rows per chunk so that one chunk holds about ``chunk_bytes`` bytes (at least 1, at most 4096).
-
-    :param row_shape: shape of one row (``array.shape[1:]``)
-    :param dtype: element dtype
-    :param chunk_bytes: target chunk size in bytes
-    :return: rows per chunk
-    """
-    row_bytes = max(1, int(np.prod(row_shape, dtype=np.int64)) * np.dtype(dtype).itemsize)
-    return int(np.clip(chunk_bytes // row_bytes, 1, 4096))
-
-
-def _check_compression(compression: Optional[str]) -> None:
-    if compression not in COMPRESSIONS:
-        raise ValueError(f"compression must be one of {COMPRESSIONS}, got {compression!r}")
-
-
-def _create_dataset(
-    h5: "h5py.File",
-    key: str,
-    shape: Tuple[int, ...],
-    dtype: np.dtype,
-    compression: Optional[str],
-    chunk_rows: Optional[int],
-) -> "h5py.Dataset":
-    """Create a dataset chunked by rows (contiguous for 0-d or empty arrays)."""
-    if len(shape) == 0 or shape[0] == 0:
-        return h5.create_dataset(key, shape=shape, dtype=dtype)
-    rows = chunk_rows if chunk_rows is not None else default_chunk_rows(shape[1:], dtype)
-    rows = int(max(1, min(rows, shape[0])))
-    return h5.create_dataset(
-        key, shape=shape, dtype=dtype, chunks=(rows, *shape[1:]), compression=compression
-    )
-
-
-def _tmp_path(path: Path) -> Path:
-    return path.with_name(path.name + ".tmp")
-
-
-def save_h5(
-    path: PathLike,
-    arrays: Mapping[str, Any],
-    compression: Optional[str] = None,
-    chunk_rows: Optional[int] = None,
-    attrs: Optional[Mapping[str, Any]] = None,
-) -> Path:
-    """Write arrays to an HDF5 file, one dataset per key, chunked by rows (atomic).
-
-    :param path: output file (written as ``path.tmp`` then renamed)
-    :param arrays: mapping key -> array-like (``np.asarray`` is applied)
-    :param compression: ``None``, ``"gzip"`` or ``"lzf"``
-    :param chunk_rows: rows per chunk; ``None`` picks about 64 KiB per chunk
-    :param attrs: file attributes to record (strings, numbers)
-    :return: the path written
-    """
-    _check_compression(compression)
-    path = Path(path)
-    tmp = _tmp_path(path)
-    try:
-        with h5py.File(tmp, "w") as h5:
-            h5.attrs[_FORMAT_ATTR] = 1
-            for name, value in (attrs or {}).items():
-                h5.attrs[name] = value
-            for key, value in arrays.items():
-                array = np.asarray(value)
-                if array.dtype == object:
-                    raise DatasetError(f"{path}: key {key!r} has dtype object; expected a numeric array")
-                dset = _create_dataset(h5, key, array.shape, array.dtype, compression, chunk_rows)
-                dset[...] = array
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
+#: Write arrays to an HDF5 file atomically, chunked by rows, with the sha256 of each array (the writer
+#: every format shares: :func:`sb3_cfql.data.checks.write_h5`).
+save_h5 = write_h5
 
 
 # ----------------------------------------------------------------------------------------------
@@ -178,8 +121,7 @@ def h5_path_for(npz_path: PathLike) -> Path:
 
 def val_path_for(path: PathLike) -> Path:
     """``NAME.ext`` -> ``NAME-val.ext`` (OGBench's validation file)."""
-    path = Path(path)
-    return path.with_name(path.stem + "-val" + path.suffix)
+    return val_path(path)
 
 
 def convert_npz_to_h5(
@@ -202,41 +144,55 @@ def convert_npz_to_h5(
     :param read_rows: rows read from the zip stream at once (bounds the conversion's memory)
     :return: the path written
     """
-    _check_compression(compression)
-    npz_path = Path(npz_path)
+    check_compression(compression)
+    npz_path = check_file(npz_path, "an .npz dataset")
     h5_path = Path(h5_path) if h5_path is not None else h5_path_for(npz_path)
-    if not npz_path.is_file():
-        raise DatasetError(f"{npz_path}: no such file (expected an .npz dataset)")
     try:
         zf = zipfile.ZipFile(npz_path)
     except zipfile.BadZipFile as exc:
-        raise DatasetError(f"{npz_path}: not an npz (zip) archive: {exc}") from exc
-    tmp = _tmp_path(h5_path)
-    try:
-        with zf, h5py.File(tmp, "w") as h5:
-            h5.attrs[_FORMAT_ATTR] = 1
-            h5.attrs["source"] = str(npz_path.resolve())
-            h5.attrs["source_name"] = npz_path.name
-            h5.attrs["source_format"] = "npz"
-            for member in zf.namelist():
-                if not member.endswith(".npy"):
-                    continue
-                key = member[: -len(".npy")]
-                stream = iter_npz_member(zf, member, read_rows, source=str(npz_path))
-                shape, dtype = next(stream)
-                dset = _create_dataset(h5, key, shape, dtype, compression, chunk_rows)
-                start = 0
-                for block in stream:
-                    if block.ndim == 0:
-                        dset[()] = block
-                        continue
-                    dset[start : start + len(block)] = block
-                    start += len(block)
-        os.replace(tmp, h5_path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+        raise DatasetError(f"{npz_path}: not a complete npz (zip) archive (truncated?): {exc}") from exc
+    with zf, atomic_write(h5_path) as tmp, h5py.File(tmp, "w") as h5:
+        h5.attrs[FORMAT_ATTR] = 1
+        h5.attrs["source"] = str(npz_path.resolve())
+        h5.attrs["source_name"] = npz_path.name
+        h5.attrs["source_format"] = "npz"
+        for member in zf.namelist():
+            if not member.endswith(".npy"):
+                continue
+            key = member[: -len(".npy")]
+            try:
+                _copy_member(zf, member, h5, key, compression, chunk_rows, read_rows, str(npz_path))
+            except (zipfile.BadZipFile, EOFError, OSError, ValueError) as exc:
+                if isinstance(exc, DatasetError):
+                    raise
+                raise DatasetError(f"{npz_path}: member {member!r} is truncated or corrupted: {exc}") from exc
     return h5_path
+
+
+def _copy_member(
+    zf: zipfile.ZipFile,
+    member: str,
+    h5: "h5py.File",
+    key: str,
+    compression: Optional[str],
+    chunk_rows: Optional[int],
+    read_rows: int,
+    source: str,
+) -> None:
+    """Stream one npz member into an HDF5 dataset, recording the sha256 of its C-ordered bytes."""
+    stream = iter_npz_member(zf, member, read_rows, source=source)
+    shape, dtype = next(stream)
+    dset = create_h5_dataset(h5, key, shape, dtype, compression, chunk_rows)
+    digest = hashlib.sha256()
+    start = 0
+    for block in stream:
+        digest.update(np.ascontiguousarray(block).data)
+        if block.ndim == 0:
+            dset[()] = block
+            continue
+        dset[start : start + len(block)] = block
+        start += len(block)
+    dset.attrs[CHECKSUM_ATTR] = digest.hexdigest()
 
 
 # ----------------------------------------------------------------------------------------------
@@ -459,13 +415,6 @@ class LazyH5Array:
 # Loading
 
 
-def _is_d4rl_layout(keys: Any, attrs: Mapping[str, Any]) -> bool:
-    """D4RL layout: marked so by :func:`save_d4rl_h5`, or has keys OGBench files never have."""
-    if attrs.get("layout") == "d4rl":
-        return True
-    return "timeouts" in keys or "next_observations" in keys or ("rewards" in keys and "qpos" not in keys)
-
-
 def load_h5_dataset(
     path: PathLike,
     env_name: Optional[str] = None,
@@ -474,24 +423,31 @@ def load_h5_dataset(
     lazy: Optional[bool] = None,
     split: str = "train",
     keep_info: bool = False,
+    observation_space: Any = None,
+    action_space: Any = None,
+    verify_lazy: bool = False,
 ) -> OfflineDataset:
     """Load an HDF5 dataset file: OGBench layout (from :func:`convert_npz_to_h5`) or D4RL layout.
 
-    OGBench layout (``observations, actions, terminals, qpos, ...`` with no ``timeouts`` or
-    ``next_observations``) goes through ``ogbench_dataset_from_arrays`` with single-task rewards
-    and masks for ``env_name``; D4RL layout (``observations, actions, rewards, terminals,
-    timeouts`` and optional ``next_observations``) goes through
-    :func:`sb3_cfql.data.generic.load_offline_dataset`.
+    OGBench layout (``observations, actions, terminals, qpos, ...`` with none of ``rewards``,
+    ``timeouts`` or ``next_observations``: ``sb3_cfql.data.checks.is_ogbench_layout``) goes through
+    ``ogbench_dataset_from_arrays`` with single-task rewards and masks for ``env_name``; D4RL layout
+    (``observations, actions, rewards, terminals, timeouts`` and optional ``next_observations``) goes
+    through :func:`sb3_cfql.data.generic.load_offline_dataset`. Arrays read into RAM are checked against
+    the sha256 recorded when the file was written; arrays left on disk only with ``verify_lazy=True``.
 
     :param path: the train ``NAME.h5`` file
     :param env_name: OGBench single-task name defining the rewards; ``None`` infers it from an
         OGBench-like file name (this file's or the npz it was converted from: default task)
     :param success_timing: ``"post"`` (papers, ogbench 1.1) or ``"pre"`` (ogbench >= 1.2)
-    :param env: optional env, used to validate spaces (and for D4RL action bounds)
+    :param env: optional env, used to validate spaces (and for the action bounds)
     :param lazy: keep observations on disk (:class:`LazyH5Array`); ``None``: only frames
         (``ndim >= 3``), states are read into RAM
     :param split: ``"train"`` reads ``path``, ``"val"`` reads ``NAME-val.h5`` next to it
     :param keep_info: keep ``qpos`` / ``button_states`` in ``dataset.info`` (OGBench layout)
+    :param observation_space: the space the observations must match (default: the env's)
+    :param action_space: the Box the actions are rescaled from (default: the env's; OGBench layout: [-1, 1])
+    :param verify_lazy: also check the checksums of the arrays left on disk (reads them once)
     :return: the dataset
     """
     if split not in ("train", "val"):
@@ -502,41 +458,33 @@ def load_h5_dataset(
     if not path.is_file():
         raise DatasetError(f"{path}: no such file (expected an HDF5 dataset; convert an npz with "
                            "`python -m sb3_cfql.data.hdf5 convert NAME.npz`)")
-    try:
-        h5 = h5py.File(path, "r")
-    except OSError as exc:
-        raise DatasetError(f"{path}: not a readable HDF5 file: {exc}") from exc
-    with h5:
-        keys = set(h5.keys())
-        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in h5.attrs.items()}
-        arrays: Dict[str, Any] = {}
-        for key in keys:
-            if not isinstance(h5[key], h5py.Dataset):
-                continue  # groups (D4RL's infos/, metadata/) are not used
-            dset = h5[key]
-            keep_lazy = key in ("observations", "next_observations") and (
-                lazy if lazy is not None else dset.ndim >= 3
-            )
-            arrays[key] = None if keep_lazy else dset[()]
-    for key, value in arrays.items():
-        if value is None:
-            arrays[key] = LazyH5Array(path, key)
+
+    def keep_lazy(key: str, dset: "h5py.Dataset") -> bool:
+        return key in ("observations", "next_observations") and (lazy if lazy is not None else dset.ndim >= 3)
+
+    arrays, attrs = read_h5_arrays(path, lazy=keep_lazy)
+    lazy_keys = [key for key, value in arrays.items() if value is None]
+    if verify_lazy and lazy_keys:
+        verify_h5_checksums(path, lazy_keys)
+    for key in lazy_keys:
+        arrays[key] = LazyH5Array(path, key)
     if "observations" not in arrays:
-        raise DatasetError(f"{path}: missing key 'observations' (keys found: {sorted(keys)})")
-    if _is_d4rl_layout(keys, attrs):
-        from sb3_cfql.data.generic import load_offline_dataset
-
-        return load_offline_dataset(arrays, env=env, source_name=str(path))
-
-    from sb3_cfql.data.ogbench_data import _dataset_name_from_file, ogbench_dataset_from_arrays
-
+        raise DatasetError(f"{path}: missing key 'observations' (keys found: {sorted(arrays)})")
+    if action_space is None and env is not None:
+        action_space = env.action_space
+    if not is_ogbench_layout(arrays, attrs):
+        if observation_space is None and env is not None:
+            observation_space = env.observation_space
+        return load_offline_dataset(
+            arrays, observation_space=observation_space, action_space=action_space, source_name=str(path)
+        )
     name = env_name
     if name is None:
         name = _dataset_name_from_file(path)
     if name is None and "source_name" in attrs:
         name = _dataset_name_from_file(Path(str(attrs["source_name"])))
     return ogbench_dataset_from_arrays(
-        arrays, name, str(path), env=env, success_timing=success_timing, keep_info=keep_info
+        arrays, name, str(path), env=env, success_timing=success_timing, keep_info=keep_info, action_space=action_space
     )
 
 

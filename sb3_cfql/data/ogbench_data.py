@@ -14,6 +14,12 @@ transition ``(s_t, a_t, s_{t+1})`` is the *success timing*:
 - ``"pre"``: the value of row ``t`` (computed on ``s_t``), as ogbench >= 1.2's regular loader does.
 
 Use the same timing for the data and the evaluation environment (see :func:`sb3_cfql.envs.make_ogbench_env`).
+
+A dataset named but missing from the dataset folder is downloaded there with OGBench's own
+``ogbench.download_datasets`` (train and ``-val`` files, with its progress bar), as
+``ogbench.make_env_and_datasets`` does. ``download=False`` (or ``SB3_CFQL_DOWNLOAD=0`` in the environment)
+turns this off. When the download fails (offline machine, server unreachable) the error names the file and
+the folder, and gives the command that generates the data locally (``python -m sb3_cfql.data.generate``).
 """
 
 from __future__ import annotations
@@ -21,16 +27,26 @@ from __future__ import annotations
 import os
 import re
 import warnings
-import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Optional, Tuple, Union
 
 import numpy as np
 
+from sb3_cfql.data.checks import (  # noqa: F401  (ACTION_CLIP: re-exported for the package's users)
+    ACTION_CLIP,
+    NPZ_READ_ERRORS,
+    check_finite,
+    open_npz,
+    policy_actions,
+    read_npz_member,
+    val_path,
+)
 from sb3_cfql.data.dataset import DatasetError, OfflineDataset
 
 DEFAULT_DATASET_DIR = "~/.ogbench/data"  # unless $OGBENCH_DATA_DIR is set (read at each call)
+#: Environment variable that turns the automatic download of missing OGBench files off ("0", "false", "no").
+DOWNLOAD_ENV = "SB3_CFQL_DOWNLOAD"
 
 
 def default_dataset_dir() -> str:
@@ -42,14 +58,9 @@ def dataset_folder(dataset_dir: Optional[Union[str, Path]] = None) -> Path:
     """``dataset_dir`` (or :func:`default_dataset_dir` when ``None``) as an expanded path."""
     return Path(os.path.expanduser(str(dataset_dir if dataset_dir is not None else default_dataset_dir())))
 
-#: Dataset actions are clipped to this bound (the flow policies' targets must lie inside [-1, 1]).
-ACTION_CLIP = 1.0 - 1e-5
-
 _SUCCESS_TIMINGS = ("pre", "post")
 _VERSION_RE = re.compile(r"^v\d+$")
 _TASK_RE = re.compile(r"^task(\d+)$")
-# Rows read at once when checking state observations for NaN/inf (bounds the temporary memory).
-_CHECK_CHUNK_ROWS = 65536
 
 
 def parse_dataset_name(name: str) -> Tuple[str, str, Optional[int], bool]:
@@ -129,27 +140,89 @@ def make_single_task_env(name: str, **env_kwargs: Any):
     return ogbench.make_env_and_datasets(name, env_only=True, **env_kwargs)
 
 
-def _missing_file_error(path: Path, name: str, split: str) -> DatasetError:
-    stem = path.name[: -len(".npz")] if path.name.endswith(".npz") else path.name
-    if stem.endswith("-val"):
-        stem = stem[: -len("-val")]
-    family = "-".join(stem.split("-")[:-2]) or stem  # drop '<dataset type>-v<k>'
-    family = family[len("visual-") :] if family.startswith("visual-") else family
-    return DatasetError(
-        f"OGBench dataset {name!r} ({split} split) not found: looked for {path}. "
-        "This machine cannot download OGBench data (no network access to the dataset server). Either "
-        f"generate it locally with `python -m sb3_cfql.data.generate --env {family} ...` (see its --help), "
-        f"or download it on a machine with network access with `ogbench.download_datasets([{stem!r}])` "
-        f"and copy the files into {path.parent} (or set OGBENCH_DATA_DIR / pass dataset_dir)."
+def download_enabled(download: Optional[bool] = None) -> bool:
+    """Whether missing OGBench files are downloaded: ``download`` when given, else ``$SB3_CFQL_DOWNLOAD``
+    (default on; ``0``, ``false``, ``no`` or ``off`` turn it off)."""
+    if download is not None:
+        return bool(download)
+    return os.environ.get(DOWNLOAD_ENV, "1").strip().lower() not in ("0", "false", "no", "off")
+
+
+def _generate_command(file_stem: str, folder: Path) -> str:
+    splits = file_stem.split("-")
+    pixels = splits[0] == "visual"
+    family = "-".join(splits[1 if pixels else 0 : -2]) or file_stem
+    dataset_type = splits[-2] if len(splits) >= 3 else "play"
+    return (
+        f"python -m sb3_cfql.data.generate --env {family} --dataset-type {dataset_type}"
+        + (" --pixels" if pixels else "")
+        + f" --out {folder}"
     )
 
 
-def resolve_dataset_path(name: str, dataset_dir: Optional[Union[str, Path]] = None, split: str = "train") -> Path:
-    """Path of an OGBench dataset file, checked to exist.
+def _file_stem(path: Path) -> str:
+    stem = path.name[: -len(".npz")] if path.name.endswith(".npz") else path.name
+    return stem[: -len("-val")] if stem.endswith("-val") else stem
+
+
+def _missing_file_error(path: Path, name: str, split: str) -> DatasetError:
+    """The dataset is missing and downloading is off."""
+    stem = _file_stem(path)
+    return DatasetError(
+        f"OGBench dataset {name!r} ({split} split) not found: looked for {path}. Automatic download is off "
+        f"(download=False or {DOWNLOAD_ENV}=0). Download it with `ogbench.download_datasets([{stem!r}], "
+        f"dataset_dir={str(path.parent)!r})`, or generate it locally with `{_generate_command(stem, path.parent)}` "
+        "(see its --help), or set OGBENCH_DATA_DIR / pass dataset_dir to the folder that holds it."
+    )
+
+
+def _download_failed_error(path: Path, name: str, split: str, url: str, error: BaseException) -> DatasetError:
+    stem = _file_stem(path)
+    return DatasetError(
+        f"OGBench dataset {name!r} ({split} split): {path.name} is not in {path.parent}, and downloading it "
+        f"with ogbench.download_datasets from {url} failed ({type(error).__name__}: {error}). If this machine "
+        "is offline or the server is unreachable, generate the data locally with "
+        f"`{_generate_command(stem, path.parent)}` (see its --help), or download the files on a machine with "
+        f"network access and copy them into {path.parent} (or set OGBENCH_DATA_DIR / pass dataset_dir)."
+    )
+
+
+def download_dataset(name: str, dataset_dir: Optional[Union[str, Path]] = None, split: str = "train") -> Path:
+    """Download the missing files of an OGBench dataset (train and ``-val``) into the dataset folder with
+    OGBench's own ``ogbench.download_datasets`` (files already there are kept).
+
+    :param name: OGBench dataset name (the task part is dropped: one file serves all tasks)
+    :param dataset_dir: folder of the files (default ``$OGBENCH_DATA_DIR`` or ``~/.ogbench/data``)
+    :param split: the split the caller needs (``"train"`` or ``"val"``), checked to exist afterwards
+    :return: the path of that split's file
+    """
+    import ogbench
+    import ogbench.utils
+
+    _, file_stem, _, _ = parse_dataset_name(name)
+    folder = dataset_folder(dataset_dir)
+    path = folder / (file_stem + ("-val" if split == "val" else "") + ".npz")
+    url = f"{ogbench.utils.DATASET_URL}/{path.name}"
+    try:
+        ogbench.download_datasets([file_stem], dataset_dir=str(folder))
+    except Exception as error:  # URLError, HTTPError, timeouts, OSError (folder not writable), ...
+        for partial in (file_stem + ".npz.tmp", file_stem + "-val.npz.tmp"):  # what OGBench leaves behind
+            (folder / partial).unlink(missing_ok=True)
+        raise _download_failed_error(path, name, split, url, error) from error
+    if not path.is_file():
+        raise _download_failed_error(path, name, split, url, FileNotFoundError(f"{path} was not written"))
+    return path
+
+
+def resolve_dataset_path(
+    name: str, dataset_dir: Optional[Union[str, Path]] = None, split: str = "train", download: Optional[bool] = None
+) -> Path:
+    """Path of an OGBench dataset file, downloaded when missing (see :func:`download_dataset`).
 
     :param name: OGBench dataset name (the task part is dropped: one file serves all tasks)
     :param dataset_dir: folder of the files (default ``$OGBENCH_DATA_DIR`` or ``~/.ogbench/data``)
     :param split: ``"train"`` (``NAME.npz``) or ``"val"`` (``NAME-val.npz``)
+    :param download: download a missing file (``None``: ``$SB3_CFQL_DOWNLOAD``, default on)
     :return: the path of the existing file
     """
     if split not in ("train", "val"):
@@ -158,7 +231,9 @@ def resolve_dataset_path(name: str, dataset_dir: Optional[Union[str, Path]] = No
     folder = dataset_folder(dataset_dir)
     path = folder / (file_stem + ("-val" if split == "val" else "") + ".npz")
     if not path.is_file():
-        raise _missing_file_error(path, name, split)
+        if not download_enabled(download):
+            raise _missing_file_error(path, name, split)
+        download_dataset(name, dataset_dir, split)
     return path
 
 
@@ -166,17 +241,6 @@ def _read_small(raw: Mapping, key: str, source: str) -> np.ndarray:
     if key not in raw:
         raise DatasetError(f"{source}: missing key {key!r} (keys present: {sorted(raw.keys())})")
     return np.asarray(raw[key][()])
-
-
-def _check_finite_rows(array: Any, source: str, key: str) -> None:
-    """Check for NaN/inf chunk by chunk, so that a lazily read array is never loaded whole."""
-    n = array.shape[0]
-    for start in range(0, n, _CHECK_CHUNK_ROWS):
-        chunk = np.asarray(array[start : start + _CHECK_CHUNK_ROWS])
-        finite = np.isfinite(chunk)
-        if not finite.all():
-            bad_row = start + int(np.argwhere(~finite)[0][0])
-            raise DatasetError(f"{source}: key {key!r} has NaN or inf values (first at row {bad_row}); expected finite values")
 
 
 def _check_observations(observations: Any, n: int, env: Any, source: str) -> bool:
@@ -209,7 +273,7 @@ def _check_observations(observations: Any, n: int, env: Any, source: str) -> boo
         if is_pixels != (np.dtype(space.dtype) == np.uint8):
             raise DatasetError(f"{source}: observations are {dtype} but the environment's observation space is {space}")
     if not is_pixels:
-        _check_finite_rows(observations, source, "observations")
+        check_finite(observations, source, "observations")
     return is_pixels
 
 
@@ -251,6 +315,7 @@ def ogbench_dataset_from_arrays(
     env: Any = None,
     success_timing: str = "post",
     keep_info: bool = False,
+    action_space: Any = None,
 ) -> OfflineDataset:
     """Validate raw OGBench arrays and build the compact :class:`OfflineDataset` (frames are not copied).
 
@@ -266,6 +331,8 @@ def ogbench_dataset_from_arrays(
     :param success_timing: ``"post"`` (reward/mask of the transition leaving row t computed on row t + 1,
         as in ogbench 1.1 and the papers) or ``"pre"`` (on row t, as ogbench >= 1.2's loader)
     :param keep_info: keep ``qpos`` / ``button_states`` in ``dataset.info``
+    :param action_space: the Box the actions must lie in (rescaled from it to [-1, 1], rejected outside it,
+        as every loader does: ``sb3_cfql.data.checks.policy_actions``); default: the env's, else [-1, 1]
     :return: the dataset
     """
     if success_timing not in _SUCCESS_TIMINGS:
@@ -280,10 +347,6 @@ def ogbench_dataset_from_arrays(
     n = actions.shape[0]
     if n < 2:
         raise DatasetError(f"{source}: {n} rows; expected at least 2 (one transition)")
-    if not np.isfinite(actions).all():
-        bad_row = int(np.argwhere(~np.isfinite(actions))[0][0])
-        raise DatasetError(f"{source}: key 'actions' has NaN or inf values (first at row {bad_row}); expected finite values")
-    actions = np.clip(actions.astype(np.float32, copy=False), -ACTION_CLIP, ACTION_CLIP)
 
     terminals = _read_small(raw, "terminals", source)
     if terminals.shape != (n,):
@@ -296,6 +359,9 @@ def ogbench_dataset_from_arrays(
 
     if env is None and env_name is not None:
         env = make_single_task_env(env_name)
+    if action_space is None and env is not None:
+        action_space = env.action_space
+    actions = policy_actions(actions, action_space, source)
     observations = raw["observations"]
     is_pixels = _check_observations(observations, n, env, source)
     if isinstance(observations, np.ndarray) and not is_pixels and observations.dtype != np.float32:
@@ -349,11 +415,23 @@ def _dataset_name_from_file(path: Path) -> Optional[str]:
         return None
 
 
-def _open_npz(path: Path):
-    try:
-        return np.load(path, allow_pickle=False)
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError) as error:
-        raise DatasetError(f"{path}: cannot read the file as an .npz archive (truncated or corrupt?): {error}") from error
+class _CheckedNpz(Mapping):
+    """An open ``.npz`` whose members are read with :func:`~sb3_cfql.data.checks.read_npz_member`
+    (zip CRC checked, errors naming the file and the member)."""
+
+    def __init__(self, npz: Any, path: Path):
+        self._npz, self._path = npz, path
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        if key not in self._npz.files:
+            raise KeyError(key)
+        return read_npz_member(self._npz, key, self._path)
+
+    def __iter__(self):
+        return iter(self._npz.files)
+
+    def __len__(self) -> int:
+        return len(self._npz.files)
 
 
 def load_ogbench_dataset(
@@ -364,6 +442,8 @@ def load_ogbench_dataset(
     success_timing: str = "post",
     env_name: Optional[str] = None,
     keep_info: bool = False,
+    download: Optional[bool] = None,
+    action_space: Any = None,
 ) -> OfflineDataset:
     """Load one OGBench file (by dataset name or explicit ``.npz`` path) as an :class:`OfflineDataset`.
 
@@ -375,6 +455,9 @@ def load_ogbench_dataset(
     :param env_name: dataset name or env id defining the task, for a path; when ``None`` it is inferred from an
         OGBench-like file name (``cube-single-play-v0.npz`` -> the environment's default task)
     :param keep_info: keep ``qpos`` / ``button_states`` in ``dataset.info``
+    :param download: download a file named but missing (``None``: ``$SB3_CFQL_DOWNLOAD``, default on);
+        a path is never downloaded
+    :param action_space: the Box the actions must lie in (default: the env's)
     :return: the dataset
     """
     if _looks_like_path(name_or_path):
@@ -383,23 +466,29 @@ def load_ogbench_dataset(
             env_name = _dataset_name_from_file(path)
         if not path.is_file():
             raise DatasetError(
-                f"{path}: file not found. This machine cannot download OGBench data; generate a file with "
-                "`python -m sb3_cfql.data.generate --env <family> ...` or download it elsewhere with "
-                "`ogbench.download_datasets([...])`."
+                f"{path}: file not found. Pass an OGBench dataset name instead of a path to download it into the "
+                "dataset folder, generate a file with `python -m sb3_cfql.data.generate --env <family> ...`, or "
+                "download it with `ogbench.download_datasets([...], dataset_dir=...)`."
             )
     else:
-        path = resolve_dataset_path(str(name_or_path), dataset_dir, split)
+        path = resolve_dataset_path(str(name_or_path), dataset_dir, split, download=download)
         env_name = env_name or str(name_or_path)
-    npz = _open_npz(path)
+    npz = open_npz(path)
     try:
         try:
             return ogbench_dataset_from_arrays(
-                npz, env_name, str(path), env=env, success_timing=success_timing, keep_info=keep_info
+                _CheckedNpz(npz, path),
+                env_name,
+                str(path),
+                env=env,
+                success_timing=success_timing,
+                keep_info=keep_info,
+                action_space=action_space,
             )
         except DatasetError:
             raise
-        except (zipfile.BadZipFile, EOFError, OSError, ValueError) as error:
-            raise DatasetError(f"{path}: cannot read the archive's arrays (truncated or corrupt?): {error}") from error
+        except NPZ_READ_ERRORS as error:
+            raise DatasetError(f"{path}: cannot read the archive's arrays (truncated or corrupted?): {error}") from error
     finally:
         npz.close()
 
@@ -411,6 +500,8 @@ def load_ogbench(
     env: Any = None,
     success_timing: str = "post",
     keep_info: bool = False,
+    download: Optional[bool] = None,
+    action_space: Any = None,
 ) -> Tuple[OfflineDataset, Optional[OfflineDataset]]:
     """Load the train and validation files of an OGBench single-task dataset.
 
@@ -420,23 +511,27 @@ def load_ogbench(
     :param env: environment used for checks and relabelling (built once from ``name`` when ``None``)
     :param success_timing: ``"post"`` or ``"pre"`` (see the module docstring)
     :param keep_info: keep ``qpos`` / ``button_states`` in ``dataset.info``
+    :param download: download missing files of a named dataset (``None``: ``$SB3_CFQL_DOWNLOAD``, default on)
+    :param action_space: the Box the actions must lie in (default: the env's)
     :return: ``(train, val)``; ``val`` is ``None`` (with a warning) when the validation file is missing
     """
     if env is None:
         env = make_single_task_env(name)
-    kwargs = dict(env=env, success_timing=success_timing, keep_info=keep_info)
+    kwargs = dict(env=env, success_timing=success_timing, keep_info=keep_info, action_space=action_space)
+    reason = "not found"
     if path is not None:
         train_path = Path(os.path.expanduser(str(path)))
-        val_path = train_path.with_name(train_path.name[: -len(".npz")] + "-val.npz") if train_path.name.endswith(".npz") else None
         train = load_ogbench_dataset(train_path, env_name=name, **kwargs)
+        val_file = val_path(train_path) if train_path.name.endswith(".npz") else None
     else:
-        train = load_ogbench_dataset(name, dataset_dir=dataset_dir, split="train", **kwargs)
-        folder = dataset_folder(dataset_dir)
-        val_path = folder / (parse_dataset_name(name)[1] + "-val.npz")
-    if val_path is None or not val_path.is_file():
-        warnings.warn(
-            f"Validation file {val_path} not found: training goes on without validation.",
-            stacklevel=2,
-        )
+        train = load_ogbench_dataset(name, dataset_dir=dataset_dir, split="train", download=download, **kwargs)
+        val_file = dataset_folder(dataset_dir) / (parse_dataset_name(name)[1] + "-val.npz")
+        if not val_file.is_file() and download_enabled(download):
+            try:
+                download_dataset(name, dataset_dir, split="val")
+            except DatasetError as error:
+                reason = f"not found and not downloaded ({error.__cause__})"
+    if val_file is None or not val_file.is_file():
+        warnings.warn(f"Validation file {val_file} {reason}: training goes on without validation.", stacklevel=2)
         return train, None
-    return train, load_ogbench_dataset(val_path, env_name=name, **kwargs)
+    return train, load_ogbench_dataset(val_file, env_name=name, **kwargs)

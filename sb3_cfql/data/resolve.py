@@ -6,10 +6,12 @@ Accepted forms (``CFQL(..., dataset=...)``):
   ``cube-single-play-v0.npz`` from the OGBench folder, relabelled for task 1);
 - an OGBench dataset name (``"visual-cube-double-play-singletask-task1-v0"``);
 - a path: ``.npz`` (OGBench layout, or generic arrays with ``rewards``), ``.h5`` / ``.hdf5``
-  (OGBench layout converted by ``sb3_cfql.data.hdf5``, or D4RL layout);
+  (OGBench layout converted by ``sb3_cfql.data.hdf5``, or D4RL layout), read by the format that
+  ``sb3_cfql.data.formats`` registers for it;
 - an :class:`~sb3_cfql.data.dataset.OfflineDataset`, or a dict of arrays (generic data).
 
-The validation split is the ``-val`` file beside the train file when it exists.
+The validation split is the ``-val`` file beside the train file when it exists. An OGBench name whose
+files are missing is downloaded into the dataset folder (see ``sb3_cfql.data.ogbench_data``).
 """
 
 from __future__ import annotations
@@ -17,13 +19,15 @@ from __future__ import annotations
 import os
 import warnings
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any, Optional, Tuple
 
-import numpy as np
 from gymnasium import spaces
 
+from sb3_cfql.data.checks import SUFFIX_KINDS, dataset_suffix, val_path
 from sb3_cfql.data.dataset import DatasetError, OfflineDataset
+from sb3_cfql.data.formats import LoadOptions, load_file
+from sb3_cfql.data.generic import load_offline_dataset
+from sb3_cfql.data.ogbench_data import load_ogbench
 
 
 def dataset_name_for_env(env_id: Optional[str], dataset_type: str = "play") -> str:
@@ -47,27 +51,6 @@ def dataset_name_for_env(env_id: Optional[str], dataset_type: str = "play") -> s
     return "-".join(parts[:pos] + [dataset_type] + parts[pos:])
 
 
-def _val_path(path: Path) -> Path:
-    for suffix in (".npz", ".h5", ".hdf5"):
-        if path.name.endswith(suffix):
-            return path.with_name(path.name[: -len(suffix)] + "-val" + suffix)
-    return path.with_name(path.name + "-val")
-
-
-def _is_ogbench_npz(path: Path) -> bool:
-    with np.load(path, allow_pickle=False) as npz:
-        return "rewards" not in npz.files and "qpos" in npz.files
-
-
-def _h5_is_d4rl(path: Path) -> bool:
-    import h5py
-
-    from sb3_cfql.data.hdf5 import _is_d4rl_layout
-
-    with h5py.File(path, "r") as h5:
-        return _is_d4rl_layout(set(h5.keys()), dict(h5.attrs))
-
-
 def load_any(
     dataset: Any,
     task_name: Optional[str],
@@ -75,13 +58,20 @@ def load_any(
     action_space: Optional[spaces.Space] = None,
     success_timing: str = "post",
     want_val: bool = True,
+    download: Optional[bool] = None,
 ) -> Tuple[OfflineDataset, Optional[OfflineDataset]]:
-    """Load the train (and, when found, validation) split of ``dataset`` (see the module docstring)."""
+    """Load the train (and, when found, validation) split of ``dataset`` (see the module docstring).
+
+    Files given by path are read by the format :func:`sb3_cfql.data.formats.format_for` picks; every
+    format checks the actions against ``action_space`` the same way (rescaled from its bounds, rejected
+    outside them).
+
+    :param download: download a missing OGBench dataset given by name (``None``: ``$SB3_CFQL_DOWNLOAD``,
+        default on)
+    """
     if isinstance(dataset, OfflineDataset):
         return dataset, None
     if isinstance(dataset, dict):
-        from sb3_cfql.data.generic import load_offline_dataset
-
         return load_offline_dataset(dataset, observation_space=observation_space, action_space=action_space), None
     if dataset is None:
         dataset = dataset_name_for_env(task_name)
@@ -90,49 +80,25 @@ def load_any(
 
     text = str(dataset)
     path = Path(os.path.expanduser(text))
-    is_path = path.suffix in (".npz", ".h5", ".hdf5") or os.sep in text
+    is_path = isinstance(dataset, os.PathLike) or dataset_suffix(path) in SUFFIX_KINDS or os.sep in text
     if not is_path:
-        from sb3_cfql.data.ogbench_data import load_ogbench
-
         with warnings.catch_warnings():
             if not want_val:
                 warnings.simplefilter("ignore")
-            return load_ogbench(text, success_timing=success_timing)
+            return load_ogbench(text, success_timing=success_timing, download=download, action_space=action_space)
     if not path.is_file():
         raise DatasetError(f"{path}: dataset file not found")
-    val_path = _val_path(path)
-    if path.suffix in (".h5", ".hdf5"):
-        from sb3_cfql.data.hdf5 import load_h5_dataset
-
-        # D4RL-layout files rescale their actions with the env's bounds; OGBench-layout files ignore it.
-        spaces_only = None
-        if observation_space is not None and action_space is not None:
-            spaces_only = SimpleNamespace(observation_space=observation_space, action_space=action_space)
-
-        def load(p: Path) -> OfflineDataset:
-            if _h5_is_d4rl(p):
-                return load_h5_dataset(p, env=spaces_only)
-            return load_h5_dataset(p, env_name=task_name, success_timing=success_timing)
-
-    elif _is_ogbench_npz(path):
-        from sb3_cfql.data.ogbench_data import load_ogbench_dataset
-
-        def load(p: Path) -> OfflineDataset:
-            return load_ogbench_dataset(p, env_name=task_name, success_timing=success_timing)
-
-    else:
-        from sb3_cfql.data.generic import load_offline_dataset
-
-        def load(p: Path) -> OfflineDataset:
-            return load_offline_dataset(str(p), observation_space=observation_space, action_space=action_space)
-
-    train = load(path)
+    options = LoadOptions(
+        task_name=task_name, observation_space=observation_space, action_space=action_space, success_timing=success_timing
+    )
+    train = load_file(path, options)
     if not want_val:
         return train, None
-    if not val_path.is_file():
-        warnings.warn(f"Validation file {val_path} not found: training goes on without validation.", stacklevel=3)
+    val_file = val_path(path)
+    if not val_file.is_file():
+        warnings.warn(f"Validation file {val_file} not found: training goes on without validation.", stacklevel=3)
         return train, None
-    return train, load(val_path)
+    return train, load_file(val_file, options)
 
 
 def make_offline_buffers(
@@ -147,17 +113,21 @@ def make_offline_buffers(
     storage_device: str = "cpu",
     confounder: Any = None,
     verbose: int = 0,
+    download: Optional[bool] = None,
 ):
     """Load the data and build the train and validation :class:`OfflineReplayBuffer` s.
 
+    :param download: download missing OGBench files named by ``dataset`` (``None``: ``$SB3_CFQL_DOWNLOAD``)
     :param confounder: applied in place to the loaded observations (see ``sb3_cfql.data.confounders``);
         the evaluation env must be wrapped with the same confounder (``sb3_cfql.make_env`` does it)
     """
     from sb3_cfql.data.buffer import OfflineReplayBuffer
 
-    train, val = load_any(dataset, task_name, observation_space, action_space, success_timing, want_val=val_dataset is None)
+    train, val = load_any(
+        dataset, task_name, observation_space, action_space, success_timing, want_val=val_dataset is None, download=download
+    )
     if val_dataset is not None:
-        val, _ = load_any(val_dataset, task_name, observation_space, action_space, success_timing, want_val=False)
+        val, _ = load_any(val_dataset, task_name, observation_space, action_space, success_timing, want_val=False, download=download)
     if confounder is not None:
         from sb3_cfql.data.confounders import apply_confounder
 
