@@ -266,6 +266,8 @@ def _online_phase(model: Any, cfg: Dict[str, Any], callback: Any, offline_wall: 
     steps = int(cfg.get("online_timesteps") or 0)
     if steps <= 0:
         return dict(online_timesteps=0, switch_timestep=None, online_objective=None)
+    if not hasattr(model, "learn_online"):
+        raise SystemExit(f"online_timesteps={steps}: {type(model).__name__} has no online phase (learn_online)")
     start = time.perf_counter()
     model.learn_online(steps, objective=cfg.get("online_objective"), callback=callback, log_interval=1)
     return dict(

@@ -130,7 +130,7 @@ def test_balanced_batch_is_offline_half_with_cfql_then_online_half_with_fql(offl
 
     def spy_update(batch, causal_mask=None):
         updates.append((batch, causal_mask))
-        return update(batch, causal_mask)
+        return update(batch, causal_mask=causal_mask)
 
     def spy_compute(batch, causal_mask=None, disc_coef=1.0, **kwargs):
         loss_masks.append(causal_mask)
@@ -322,10 +322,11 @@ def test_pixel_agent_online_stores_frame_stacks(tmp_path):
     model.learn(5)
     model.learn_online(20, objective="balanced")
 
-    buffer = model.replay_buffer
-    assert buffer.observations.shape == (buffer.buffer_size, 1, 9, 64, 64) and buffer.observations.dtype == np.uint8
+    buffer = model.replay_buffer  # frames stored once (tests/test_online_buffer.py); stacks rebuilt by index
     assert model.online_size() == 20 and model._n_updates == 5 + 16
-    obs, nxt = buffer.observations[:20, 0], buffer.next_observations[:20, 0]
+    batch = buffer.get_transitions(np.arange(20), np.zeros(20, dtype=int))
+    obs, nxt = batch.observations.numpy(), batch.next_observations.numpy()
+    assert obs.shape == (20, 9, 64, 64) and obs.dtype == np.uint8
     # Channel-first stacks, oldest frame first: each step drops the oldest frame and appends the new one.
     np.testing.assert_array_equal(nxt[:9, :6], obs[:9, 3:])
     np.testing.assert_array_equal(obs[1:10], nxt[:9])

@@ -136,21 +136,17 @@ class OnlineMixin:
                     f"the model's ({self.observation_space}, {self.action_space})"
                 )
             return
-        buffer_class = self.replay_buffer_class
-        if buffer_class is None:
-            buffer_class = DictReplayBuffer if isinstance(self.observation_space, spaces.Dict) else ReplayBuffer
         kwargs = dict(self.replay_buffer_kwargs)
         # Truncation by a time limit is not a terminal: sampled dones are ``done * (1 - timeout)``.
         kwargs.setdefault("handle_timeout_termination", True)
-        self.replay_buffer = buffer_class(
-            self.buffer_size,
-            self.observation_space,
-            self.action_space,
-            device=self.device,
-            n_envs=self.n_envs,
-            optimize_memory_usage=False,
-            **kwargs,
-        )
+        args = (self.buffer_size, self.observation_space, self.action_space)
+        if self.replay_buffer_class is not None:
+            self.replay_buffer = self.replay_buffer_class(*args, device=self.device, n_envs=self.n_envs, **kwargs)
+            return
+        from sb3_cfql.data.online_buffer import make_online_buffer  # images: each frame stored once
+
+        frame_stack = getattr(self, "frame_stack", 1)
+        self.replay_buffer = make_online_buffer(*args, device=self.device, n_envs=self.n_envs, frame_stack=frame_stack, **kwargs)
 
     def online_size(self) -> int:
         """:return: the number of transitions in the online replay buffer (all envs together)"""
