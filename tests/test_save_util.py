@@ -17,6 +17,7 @@ from stable_baselines3.common.save_util import load_from_pkl, save_to_pkl
 from sb3_cfql.common.save_util import (
     MANIFEST_NAME,
     SavedFileError,
+    add_manifest,
     atomic_model_zip,
     atomic_write,
     file_kind,
@@ -207,3 +208,18 @@ def test_replay_buffer_truncated_corrupted_or_not_a_buffer(buffer, tmp_path):
     np.savez(tmp_path / "data.npz", a=np.zeros(2))
     with pytest.raises(SavedFileError, match=r"data\.npz: expected a saved replay buffer \(pickle\), found a zip"):
         load_replay_buffer_file(tmp_path / "data.npz")
+
+
+def test_the_package_fql_zip_with_a_manifest_loads_and_names_its_algorithm(cube_env, state_npz, tmp_path):
+    from sb3_cfql import CFQL, FQL
+
+    model = FQL("MlpPolicy", cube_env, dataset=str(state_npz), policy_kwargs=dict(net_arch=[8]), batch_size=4, seed=0)
+    model.save(tmp_path / "fql")
+    if read_manifest(tmp_path / "fql.zip") is None:  # a save() that does not add the manifest itself
+        add_manifest(tmp_path / "fql.zip", "FQL")
+    assert verify_model_zip(tmp_path / "fql.zip", "FQL")["algorithm"] == "FQL"
+    loaded = FQL.load(tmp_path / "fql.zip")
+    obs = cube_env.observation_space.sample()
+    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
+    with pytest.raises(SavedFileError, match=r"fql\.zip: saved by FQL, loading with CFQL; load it with FQL\.load"):
+        verify_model_zip(tmp_path / "fql.zip", CFQL.__name__)
