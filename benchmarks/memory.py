@@ -1,8 +1,10 @@
-"""Peak memory of loading a pixel OGBench file and sampling frame-stacked batches from it.
+"""Peak memory of loading a pixel OGBench file and sampling frame-stacked batches from it, and of an online
+pixel replay buffer after N environment steps.
 
 Usage::
 
     python -m benchmarks.memory --frames 300000 [--sample-batches 200] [--batch-size 256] [--frame-stack 3]
+    python -m benchmarks.memory --online-steps 100000 [--episode-length 200] [--sample-batches 200]
 
 Writes a synthetic OGBench-format pixel file (uint8 ``(N, 64, 64, 3)`` frames, 1001-row episodes, real
 keys and dtypes) into a temporary folder, then, in a fresh subprocess, loads it with the project's loader,
@@ -11,6 +13,14 @@ the peak resident memory (``ru_maxrss``) after each stage and its ratio to the f
 (1.0 means the frames are held once and nothing else counts). The file is deleted afterwards.
 
 File formats are pluggable: add a writer to ``WRITERS`` and a loader to ``LOADERS``.
+
+``--online-steps N`` measures the online store instead: in a fresh subprocess, the buffer ``learn_online``
+creates for a pixel agent (:func:`sb3_cfql.data.online_buffer.make_online_buffer`, 3 stacked 64 x 64 RGB
+frames, ``buffer_size=N``) receives N transitions through its ``add()``, as SB3's loop passes them (stacked
+channel-first observation, next observation, action, reward, done, infos), built from synthetic random
+frames in episodes of ``--episode-length`` steps ending by truncation, without rendering an env. It prints
+the frame bytes held, the peak RSS before and after filling and sampling, and the ratio of the growth to
+the frame bytes (1.0: every frame once, nothing else), beside what SB3's ``ReplayBuffer`` would hold.
 """
 
 from __future__ import annotations
@@ -149,9 +159,76 @@ def child(path: Path, file_format: str, frame_stack: int, batch_size: int, sampl
     return result
 
 
+def online_child(steps: int, frame_stack: int, episode_length: int, batch_size: int, sample_batches: int) -> dict:
+    """Fill the online pixel buffer with ``steps`` synthetic transitions in this (fresh) process."""
+    import torch as th
+    from gymnasium import spaces
+
+    from sb3_cfql.data.online_buffer import make_online_buffer
+
+    th.set_num_threads(1)
+    height, width, channels = FRAME_SHAPE
+    observation_space = spaces.Box(0, 255, (channels * frame_stack, height, width), np.uint8)
+    buffer = make_online_buffer(steps, observation_space, spaces.Box(-1, 1, (ACTION_DIM,), np.float32), device="cpu",
+                                frame_stack=frame_stack)
+    result = {"buffer_class": type(buffer).__name__, "rss_before_fill": _current_rss_bytes(),
+              "peak_before_fill": _peak_rss_bytes()}
+    rng = np.random.default_rng(0)
+    new_frame = lambda: rng.integers(0, 256, (1, channels, height, width), dtype=np.uint8)  # noqa: E731
+    action, reward = np.zeros((1, ACTION_DIM), np.float32), np.zeros(1, np.float32)
+    start = time.perf_counter()
+    obs, t = None, 0
+    for _ in range(steps):
+        if obs is None:  # reset: the first frame repeated, as FrameStackChannels does
+            obs, t = np.concatenate([new_frame()] * frame_stack, axis=1), 0
+        t += 1
+        next_obs = np.concatenate([obs[:, channels:], new_frame()], axis=1)
+        done = np.array([t == episode_length])
+        buffer.add(obs, next_obs, action, reward, done, [{"TimeLimit.truncated": bool(done[0])}])
+        obs = None if done[0] else next_obs
+    result["fill_s"] = time.perf_counter() - start
+    result["frame_bytes"] = buffer.frame_bytes()
+    result["size"] = buffer.size()
+    result["peak_after_fill"] = _peak_rss_bytes()
+    start = time.perf_counter()
+    for _ in range(sample_batches):
+        batch = buffer.sample(batch_size)
+    result["sample_ms_per_batch"] = 1000 * (time.perf_counter() - start) / max(sample_batches, 1)
+    result["batch_shape"] = list(batch.observations.shape)
+    result["peak_after_sampling"] = _peak_rss_bytes()
+    result["sb3_replay_buffer_bytes"] = 2 * steps * int(np.prod(observation_space.shape))  # obs + next_obs
+    return result
+
+
+def _online(args) -> int:
+    command = [sys.executable, "-m", "benchmarks.memory", "--online-steps", str(args.online_steps), "--online-child",
+               "--frame-stack", str(args.frame_stack), "--batch-size", str(args.batch_size),
+               "--sample-batches", str(args.sample_batches), "--episode-length", str(args.episode_length)]
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:
+        sys.stderr.write(done.stderr)
+        return done.returncode
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    gib = 1024**3
+    frame_bytes, base = result["frame_bytes"], result["peak_before_fill"]
+    print(f"online {result['buffer_class']}: {args.online_steps} steps of {args.frame_stack} x {FRAME_SHAPE} uint8 "
+          f"frames, episodes of {args.episode_length} steps (synthetic frames through add(); filled in {result['fill_s']:.1f} s)")
+    print(f"frame bytes held         {frame_bytes / gib:8.2f} GiB   (SB3's ReplayBuffer: {result['sb3_replay_buffer_bytes'] / gib:.2f} GiB)")
+    print(f"peak RSS before filling  {base / gib:8.2f} GiB   (imports and the empty buffer: the fixed overhead)")
+    for stage in ("after_fill", "after_sampling"):
+        peak = result[f"peak_{stage}"]
+        print(f"peak RSS {stage:<15} {peak / gib:8.2f} GiB   growth / frame bytes {(peak - base) / frame_bytes:5.3f}")
+    print(f"sampling {result['sample_ms_per_batch']:.1f} ms per batch of {args.batch_size} {tuple(result['batch_shape'])} "
+          f"({args.sample_batches} batches); {result['size']} transitions sampleable")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--frames", type=int, required=True, help="rows (frames) in the synthetic file")
+    parser.add_argument("--frames", type=int, default=None, help="rows (frames) in the synthetic file")
+    parser.add_argument("--online-steps", type=int, default=None, help="measure the online pixel buffer after this many steps")
+    parser.add_argument("--episode-length", type=int, default=200, help="online: steps per synthetic episode")
+    parser.add_argument("--online-child", action="store_true", help=argparse.SUPPRESS)  # internal
     parser.add_argument("--sample-batches", type=int, default=200)
     parser.add_argument("--batch-size", type=int, default=256)
     parser.add_argument("--frame-stack", type=int, default=3)
@@ -160,6 +237,14 @@ def main(argv=None) -> int:
     parser.add_argument("--child", default=None, help=argparse.SUPPRESS)  # internal: measure this file
     args = parser.parse_args(argv)
 
+    if args.online_steps is not None:
+        if args.online_child:
+            print(json.dumps(online_child(args.online_steps, args.frame_stack, args.episode_length, args.batch_size,
+                                          args.sample_batches)))
+            return 0
+        return _online(args)
+    if args.frames is None:
+        parser.error("give --frames (offline file) or --online-steps (online buffer)")
     if args.child is not None:
         print(json.dumps(child(Path(args.child), args.format, args.frame_stack, args.batch_size, args.sample_batches)))
         return 0

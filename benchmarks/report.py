@@ -26,7 +26,9 @@ those that differ between algorithms and those that differ between its rows. Wri
   numpy, named in the table);
 - ``learning_curves.png`` (success vs updates per env, mean ± std over seeds), ``families.png`` (bar chart
   per family), ``aggregate.png`` (IQM and mean with their intervals);
-- ``summary.md``: the three tables, also printed.
+- ``summary.md``: the three tables, also printed;
+- for runs with an online phase (``online_timesteps``): ``online_curves.png`` and ``online.md``, the
+  offline-then-online curves with the switch marked (:mod:`benchmarks.online_report`).
 
 Given one run folder, the same tables for that run alone, plus ``training_curves.png`` (every numeric
 column of its ``progress.csv``). Given an SB3 ``progress.csv`` (or a folder holding one, as written by
@@ -56,6 +58,7 @@ from benchmarks.common import (
     read_fingerprint,
     split_env_key,
 )
+from benchmarks.online_report import write_online_report
 
 BOLD_FRACTION = 0.95  # bold within 95% of the best, as the paper
 PAPER_ALGOS = ("fql", "cfql")  # the algorithms of the paper's tables
@@ -741,6 +744,7 @@ def make_report(log_folder: str, out: str, reps: int = 2000, paper: bool = True,
     _write_csv(out_dir / "aggregate.csv", ["algo", "metric", "point", "ci_low", "ci_high", "n_runs", "n_tasks", "method"],
                [[a, m, f"{v['point'][j]:.4f}", f"{v['low'][j]:.4f}", f"{v['high'][j]:.4f}", v["n_runs"], v["n_tasks"], method]
                 for a, v in agg.items() for j, m in enumerate(AGGREGATE_METRICS)])
+    online_md = write_online_report(runs, out_dir, plots)  # offline-then-online runs: the switch marked
     if plots:
         plot_learning_curves(runs, out_dir / "learning_curves.png")
         plot_families(families, out_dir / "families.png")
@@ -762,7 +766,7 @@ def make_report(log_folder: str, out: str, reps: int = 2000, paper: bool = True,
         "",
         "Final success rate (%), mean ± std over seeds; bold: within 95% of the best of the row.",
         "",
-    ] + extra + [
+    ] + extra + online_md + [
         "## Per family",
         "",
         family_md,
