@@ -94,6 +94,7 @@ def test_missing_file_is_downloaded_into_the_dataset_folder(served, tmp_path, cu
 
     root, url = served
     monkeypatch.setattr(ogbench.utils, "DATASET_URL", url)
+    monkeypatch.delenv("SB3_CFQL_DOWNLOAD", raising=False)  # the default: download
     folder = tmp_path / "data"
     train, val = load_ogbench(NAME, dataset_dir=folder, env=cube_env)
     assert sorted(p.name for p in folder.iterdir()) == ["cube-single-play-v0-val.npz", "cube-single-play-v0.npz"]
@@ -112,6 +113,7 @@ def test_download_uses_ogbench_download_datasets_with_the_folder(tmp_path, cube_
 
     monkeypatch.setattr(ogbench, "download_datasets", fake_download)
     monkeypatch.setenv("OGBENCH_DATA_DIR", str(tmp_path))
+    monkeypatch.delenv("SB3_CFQL_DOWNLOAD", raising=False)  # the default: download
     path = resolve_dataset_path(NAME)
     assert path == tmp_path / "cube-single-play-v0.npz" and path.is_file()
     assert calls == [(["cube-single-play-v0"], str(tmp_path))]
@@ -134,7 +136,7 @@ def test_failed_download_names_the_file_the_folder_and_the_generator(served, tmp
     monkeypatch.setattr(ogbench.utils, "DATASET_URL", url)
     folder = tmp_path / "data"
     with pytest.raises(DatasetError) as error:
-        load_ogbench_dataset("visual-cube-single-play-singletask-task1-v0", dataset_dir=folder)
+        load_ogbench_dataset("visual-cube-single-play-singletask-task1-v0", dataset_dir=folder, download=True)
     message = str(error.value)
     assert "visual-cube-single-play-v0.npz is not in " + str(folder) in message
     assert "download_datasets" in message and "failed" in message
