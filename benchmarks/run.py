@@ -23,6 +23,10 @@ Each seed writes ``<log-folder>/<algo>/<env>_<seed>/``:
 (``<env>@confounder=cube-noisy-position_1``), so their runs get folders and report rows of their own;
 ``--tag NAME`` names the variant instead (``--tag ''``: no tag).
 
+With ``online_timesteps`` > 0 the model then fine-tunes online (``learn_online`` with ``online_objective``) for
+that many env steps; the evaluation callback carries on, so ``evaluations.npz`` holds one curve across the
+switch, and ``result.json`` records ``switch_timestep`` (``--conf o2o``: the paper's offline-to-online protocol).
+
 The dataset (OGBench's name for the env's family) is generated on demand when missing, see
 :func:`benchmarks.common.dataset_spec`.
 """
