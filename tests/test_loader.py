@@ -246,6 +246,13 @@ def test_given_rewards_need_no_task(raw):
     assert (dataset.rewards == -1).all() and (dataset.masks == 1).all()
 
 
+def test_given_rewards_must_be_finite(raw):
+    rewards = np.full(60, -1.0, np.float32)
+    rewards[9] = np.nan
+    with pytest.raises(DatasetError, match=r"arrays: key 'rewards' has NaN or inf values \(first at row 9\)"):
+        ogbench_dataset_from_arrays(dict(raw, rewards=rewards), None, "arrays")
+
+
 def test_explicit_path_infers_the_default_task_from_an_ogbench_file_name(state_npz, cube_env):
     dataset = load_ogbench_dataset(state_npz)
     assert len(dataset) == 60

@@ -373,6 +373,8 @@ def ogbench_dataset_from_arrays(
         masks = _read_small(raw, "masks", source).astype(np.float32).reshape(-1) if "masks" in raw else np.ones(n, np.float32)
         if rewards.shape != (n,) or masks.shape != (n,):
             raise DatasetError(f"{source}: keys 'rewards'/'masks' have shapes {rewards.shape}/{masks.shape}; expected ({n},)")
+        check_finite(rewards, source, "rewards")
+        check_finite(masks, source, "masks")
     else:
         if env_name is None or "singletask" not in ogbench_env_id(env_name).split("-"):
             raise DatasetError(
