@@ -275,3 +275,32 @@ def test_yaml_files_of_the_suite_still_load_for_every_registered_algorithm_with_
             continue
         for key in yaml.safe_load(path.read_text()):
             common.load_hyperparams(algo, key, "cpu")
+
+
+# ------------------------------------------------------------------------------------------ sweep (Ray)
+@pytest.mark.slow
+def test_sweep_rerun_with_a_changed_override_neither_reuses_nor_overwrites(tmp_path):
+    pytest.importorskip("ray")
+    conf = tiny_conf(tmp_path)
+    logs, data = tmp_path / "logs", tmp_path / "data"
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": str(REPO)}
+
+    def sweep_cmd(*extra, conf=conf):
+        cmd = [sys.executable, "-m", "benchmarks.sweep", "--algos", "fql", "--envs", ENV, "--conf", conf, "--seeds", "1",
+               "--log-folder", str(logs), "--data-dir", str(data), "--num-cpus", "1", *extra]
+        return subprocess.run(cmd, cwd=REPO, env=env, timeout=600, capture_output=True, text=True)
+
+    assert sweep_cmd().returncode == 0
+    first = common.run_dir(logs, "fql", ENV, 1) / "result.json"
+    stamp = first.stat().st_mtime_ns
+    override = ("--hyperparams", "confounder=cube-noisy-position")
+    out = sweep_cmd(*override)
+    assert out.returncode == 0 and "0 complete (skipped), 1 to run" in out.stdout
+    tagged = common.run_dir(logs, "fql", f"{ENV}@confounder=cube-noisy-position", 1) / "result.json"
+    assert json.loads(tagged.read_text())["confounder"] == "cube-noisy-position"
+    assert first.stat().st_mtime_ns == stamp
+    assert "1 complete (skipped), 0 to run" in sweep_cmd(*override).stdout
+    (tmp_path / "edited").mkdir()
+    edited = sweep_cmd(conf=tiny_conf(tmp_path / "edited", alpha=100))
+    assert edited.returncode == 2 and "config.alpha: 300 in the folder, 100 now" in edited.stdout
+    assert first.stat().st_mtime_ns == stamp
