@@ -269,3 +269,17 @@ def test_stacks_equal_the_visual_envs_for_a_few_episodes():
     vec_env.close()
     check_against(buffer, records)
     assert buffer.frame_count[0] == 10 + 3 * K
+
+
+def test_vec_normalize_scales_the_rewards_and_leaves_the_frames():
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    vec_env = VecNormalize(stacked_vec_env(1), norm_obs=False, norm_reward=True)
+    buffer = FrameReplayBuffer(100, vec_env.observation_space, vec_env.action_space, device="cpu", frame_stack=K)
+    rollout(vec_env.venv, buffer, 30)
+    vec_env.ret_rms.var[...] = 4.0  # a return scale of 2
+    steps, envs = np.arange(30), np.zeros(30, dtype=int)
+    raw = buffer.get_transitions(steps, envs)
+    normalized = buffer.get_transitions(steps, envs, env=vec_env)
+    np.testing.assert_array_equal(normalized.observations.numpy(), raw.observations.numpy())
+    np.testing.assert_allclose(normalized.rewards.numpy(), raw.rewards.numpy() / np.sqrt(4.0 + vec_env.epsilon), rtol=1e-5)

@@ -251,9 +251,12 @@ class FrameReplayBuffer(ReplayBuffer):
         for key in self.vector_keys:
             observations[key] = self.vectors[key][rows, envs]
             next_observations[key] = self.next_vectors[key][rows, envs]
-        if env is not None:
+        if env is not None and self.is_dict:
             observations = self._normalize_obs(observations, env)
             next_observations = self._normalize_obs(next_observations, env)
+        elif env is not None:
+            observations = {None: self._normalize_obs(observations[None], env)}
+            next_observations = {None: self._normalize_obs(next_observations[None], env)}
         obs_t = {key: self.to_torch(value) for key, value in observations.items()}
         next_t = {key: self.to_torch(value) for key, value in next_observations.items()}
         dones = self.dones[rows, envs] * (1 - self.timeouts[rows, envs])
