@@ -313,7 +313,7 @@ def _result(algo, env_key, env_id, tag, seed, cfg, folder, wall, eval_time, mode
         updates_per_s=float(model.num_timesteps / train_time),
         device=str(model.device),
         torch_threads=int(th.get_num_threads()),
-        alpha=float(model.alpha),
+        alpha=float(model.alpha) if getattr(model, "alpha", None) is not None else None,  # not every algorithm has one
         confounder=confounder_label(cfg["confounder"]),
         dataset=str(dataset_path),
         versions=dict(sb3_cfql=sb3_cfql.__version__, stable_baselines3=stable_baselines3.__version__, torch=th.__version__,
