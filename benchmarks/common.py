@@ -384,6 +384,8 @@ def run_key(env_key: str, tag: Optional[str] = None) -> str:
     ``env@variant+tag`` when the hyperparameter file's key has a variant tag already)."""
     if not tag:
         return env_key
+    if "/" in tag or os.sep in tag or tag.strip(".") == "":
+        raise HyperparamsError(f"tag {tag!r} cannot be part of a folder name (no '/', not only dots)")
     return f"{env_key}+{tag}" if "@" in env_key else f"{env_key}@{tag}"
 
 

@@ -170,6 +170,8 @@ def test_override_tags_name_the_changes(tmp_path):
     assert common.override_tag({"policy_kwargs": "dict(net_arch=[8])"}) == common.override_tag(
         {"policy_kwargs": {"net_arch": [8]}})
     assert common.run_key(ENV, "x") == f"{ENV}@x" and common.run_key(f"{ENV}@hide", "x") == f"{ENV}@hide+x"
+    with pytest.raises(common.HyperparamsError, match="folder name"):
+        common.run_key(ENV, "../elsewhere")
     runs = sweep.plan_runs(["fql"], [ENV], [1], str(tmp_path / "logs"), overrides={"confounder": "cube-noisy-position"},
                            data_dir=str(tmp_path / "data"))
     assert runs[0]["key"] == f"{ENV}@confounder=cube-noisy-position" and runs[0]["state"] == "new"
