@@ -483,8 +483,8 @@ def flatten_dict(value: Any, prefix: str = "") -> Dict[str, Any]:
 
 def fingerprint_differences(stored: Dict[str, Any], current: Dict[str, Any]) -> List[Tuple[str, Any, Any]]:
     """``(key, stored value, current value)`` of every compared entry that differs, keys dotted
-    (``config.alpha``, ``config.policy_kwargs.net_arch``, ``dataset.sha256``); an absent side is
-    :data:`None` in the tuple's text as ``"(absent)"``.
+    (``config.alpha``, ``config.policy_kwargs.net_arch``, ``dataset.sha256``); a side without the key
+    reads ``"(absent)"``.
 
     Not differences: a configuration key absent from the stored side whose current value is its runner
     default (a key the runner gained after the run; its default keeps the old behaviour), the dataset
