@@ -539,7 +539,7 @@ def check_run_folder(folder: Union[str, Path], current: Dict[str, Any], force: b
     state = "a complete" if complete else "an unfinished"
     raise RunConflictError(
         f"{folder} holds {state} run of another configuration; differing keys:\n{lines}\n"
-        "Its results are kept: rerun with --force to replace them, or give the new run its own key "
+        "Nothing was changed: rerun with --force to replace that run, or give the new run its own key "
         "(--tag NAME) or another --log-folder."
     )
 
