@@ -1,77 +1,64 @@
 """Causal Flow Q-Learning (CFQL) and Flow Q-Learning (FQL) as a Stable-Baselines3 algorithm.
 
-Each loss of one update is a short method that reads against ``spec/ALGORITHM.md`` (numbers in
-brackets refer to its "Losses of one update" list). As in the reference code (and unlike SB3's
-TD3/SAC), every loss of an update is computed from the same, pre-update parameters and one Adam step
-is then applied to all networks [9b]; the target critic is Polyak-averaged with the *pre-update*
-critic [9].
+Each loss of one update is a short method that reads against ``docs/algorithms.md`` (numbers in brackets
+refer to its list of FQL/CFQL terms). As in the reference code (and unlike SB3's TD3/SAC), every loss of
+an update is computed from the same, pre-update parameters and one Adam step is then applied to all
+networks [9b]; the target critic is Polyak-averaged with the *pre-update* critic [9]. The loop, the data,
+the update step, compilation and saving come from :class:`~sb3_cfql.common.offline_algorithm.OfflineAlgorithm`.
 """
 
 from __future__ import annotations
 
-import io
+import contextlib
 import math
-import os
-import pathlib
-import time
-import types
-from typing import Any, Callable, ClassVar, Dict, Iterable, Optional, Tuple, Type, TypeVar, Union
+from typing import Any, ClassVar, Dict, Iterator, Optional, Tuple, Type, Union
 
-import numpy as np
 import torch as th
 import torch.nn.functional as F
-from gymnasium import spaces
-from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.buffers import ReplayBuffer
-from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.noise import ActionNoise
-from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.preprocessing import is_image_space
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, ReplayBufferSamples, Schedule
-from stable_baselines3.common.utils import polyak_update
+from stable_baselines3.common.type_aliases import GymEnv, ReplayBufferSamples, Schedule
 
-from sb3_cfql.common.online import OnlineMixin
 from sb3_cfql.cfql.policies import CFQLPolicy, CnnPolicy, MlpPolicy, MultiInputPolicy
-
-SelfCFQL = TypeVar("SelfCFQL", bound="CFQL")
+from sb3_cfql.common.offline_algorithm import (  # noqa: F401  (re-exported: importable from here as before)
+    PRECISIONS,
+    NonFiniteLossError,
+    OfflineAlgorithm,
+    _env_task_name,
+    _has_image_obs,
+)
+from sb3_cfql.common.validation import check, check_choice, check_number, check_type
 
 # Distillation weight alpha by task family (FQL reference README; the CFQL paper keeps FQL's defaults).
 STATE_ALPHA = {"cube-single": 300.0, "cube-double": 300.0, "scene": 300.0, "puzzle-3x3": 1000.0, "puzzle-4x4": 1000.0}
 PIXEL_ALPHA = {"cube-single": 300.0, "cube-double": 100.0, "scene": 100.0, "puzzle-3x3": 300.0, "puzzle-4x4": 300.0}
 FALLBACK_ALPHA = 10.0  # the FQL agent's own default
 
+#: The online objectives accepted by :meth:`CFQL.learn_online` (FQL: "fql" only).
+ONLINE_OBJECTIVES = ("fql", "causal", "balanced")
 
-PRECISIONS = ("fp32", "bf16")
+
+def family_default(task_name: Optional[str], state_table: Dict[str, Any], pixel_table: Dict[str, Any], fallback: Any) -> Any:
+    """The per-family value of an OGBench task name (pixel tasks start with ``visual-``), ``fallback`` otherwise."""
+    if task_name:
+        name = task_name.lower()
+        table = pixel_table if name.startswith("visual-") else state_table
+        for family, value in table.items():
+            if family in name:
+                return value
+    return fallback
+
+
+def _is_nonnegative_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value >= 0
 
 
 def default_alpha(task_name: Optional[str]) -> float:
     """The reference distillation weight for an OGBench task name (``FALLBACK_ALPHA`` otherwise)."""
-    if task_name:
-        name = task_name.lower()
-        table = PIXEL_ALPHA if name.startswith("visual-") else STATE_ALPHA
-        for family, value in table.items():
-            if family in name:
-                return value
-    return FALLBACK_ALPHA
+    return family_default(task_name, STATE_ALPHA, PIXEL_ALPHA, FALLBACK_ALPHA)
 
 
-def _own_code_copy(method: Callable[..., Any]) -> Callable[..., Any]:
-    """The bound method with a private copy of its code object. ``torch.compile`` keeps its compiled
-    graphs per code object, with a limit of 8 (``torch._dynamo.config.recompile_limit``): models that share
-    ``compute_losses`` but differ in shapes, precision or hyperparameters would each add one, and past the
-    limit every model falls back to eager mode. A copy per model gives each model its own cache."""
-    func = method.__func__  # type: ignore[attr-defined]
-    copy = types.FunctionType(func.__code__.replace(), func.__globals__, func.__name__, func.__defaults__, func.__closure__)
-    copy.__kwdefaults__, copy.__qualname__, copy.__doc__ = func.__kwdefaults__, func.__qualname__, func.__doc__
-    return types.MethodType(copy, method.__self__)  # type: ignore[attr-defined]
-
-
-class NonFiniteLossError(FloatingPointError):
-    """A loss became NaN or infinite; raised before the optimizer step so the parameters stay finite."""
-
-
-class CFQL(OnlineMixin, OffPolicyAlgorithm):
+class CFQL(OfflineAlgorithm):
     """
     Causal Flow Q-Learning (Li, Zhang & Bareinboim, ICML 2026), built on Flow Q-Learning (Park et al., 2025).
 
@@ -109,7 +96,7 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
     :param train_freq: online: update the model every ``train_freq`` steps
     :param gradient_steps: online: gradient steps per update
     :param success_timing: OGBench success timing used to relabel the dataset ("post" matches the papers)
-    :param confounder: a confounder (name, e.g. "pixel-left", or object; see ``sb3_cfql.data.confounders``)
+    :param confounder: a confounder (name, e.g. "pixel-left", or object; see ``docs/datasets.md``)
         applied in place to the offline observations; wrap the evaluation env with the same one
         (``sb3_cfql.make_env(..., confounder=...)``)
     :param storage_device: where the offline frames live ("cpu", or "cuda" to keep uint8 frames on the GPU)
@@ -137,6 +124,8 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
         "MultiInputPolicy": MultiInputPolicy,
     }
     policy: CFQLPolicy
+    online_objectives: ClassVar[Tuple[str, ...]] = ONLINE_OBJECTIVES
+    val_loss_keys: ClassVar[Tuple[str, ...]] = ("critic_loss", "bc_flow_loss", "distill_loss", "disc_loss", "q", "total_loss")
 
     def __init__(
         self,
@@ -178,40 +167,17 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
         device: Union[th.device, str] = "auto",
         _init_setup_model: bool = True,
     ):
-        if q_agg not in ("mean", "min"):
-            raise ValueError(f"q_agg must be 'mean' or 'min', got {q_agg!r}")
-        if flow_steps < 1:
-            raise ValueError(f"flow_steps must be >= 1, got {flow_steps}")
-        if precision not in PRECISIONS:
-            raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
-        if not isinstance(torch_compile, (bool, dict)):
-            raise ValueError(f"torch_compile must be a bool or a dict of torch.compile arguments, got {torch_compile!r}")
-        self.task_name = _env_task_name(env)
-        env = _maybe_wrap_frame_stack(env, policy, frame_stack)
-        super().__init__(
-            policy,
-            env,
-            learning_rate,
-            buffer_size=buffer_size,
-            learning_starts=learning_starts,
-            batch_size=batch_size,
-            tau=tau,
-            gamma=gamma,
-            train_freq=train_freq,
-            gradient_steps=gradient_steps,
-            action_noise=action_noise,
-            policy_kwargs=policy_kwargs,
-            stats_window_size=stats_window_size,
-            tensorboard_log=tensorboard_log,
-            verbose=verbose,
-            device=device,
-            seed=seed,
-            sde_support=False,
-            supported_action_spaces=(spaces.Box,),
-            support_multi_env=True,
-        )
-        self.dataset = dataset
-        self.val_dataset = val_dataset
+        algo = type(self).__name__
+        check(algo, "alpha", alpha, lambda v: v == "auto" or _is_nonnegative_number(v), "'auto' or a number >= 0")
+        check_number(algo, "n_critics", n_critics, low=1, integer=True)
+        check_number(algo, "flow_steps", flow_steps, low=1, integer=True)
+        check_choice(algo, "q_agg", q_agg, ("mean", "min"))
+        check_number(algo, "disc_coef", disc_coef, low=0.0)
+        check_type(algo, "disc_decay", disc_decay, bool, "True or False")
+        check_number(algo, "disc_decay_steps", disc_decay_steps, low=1, integer=True, allow_none=True)
+        check_type(algo, "causal", causal, bool, "True or False")
+        check_type(algo, "normalize_q_loss", normalize_q_loss, bool, "True or False")
+        super().__init__(**self.base_arguments(locals()))
         self.alpha = float(default_alpha(self.task_name) if alpha == "auto" else alpha)
         self.n_critics = n_critics
         self.flow_steps = flow_steps
@@ -221,78 +187,22 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
         self.disc_decay_steps = disc_decay_steps
         self.causal = causal
         self.normalize_q_loss = normalize_q_loss
-        self.success_timing = success_timing
-        self.confounder = confounder
-        self.storage_device = storage_device
-        self.check_finite = check_finite
-        self.torch_compile = torch_compile
-        self.precision = precision
-        self._compiled_losses: Optional[Callable[..., Dict[str, th.Tensor]]] = None
-        # (CFQL.load builds the object without an env; the saved values then replace these.)
-        space = getattr(self, "observation_space", None)
-        image_obs = space is not None and _has_image_obs(space)
-        self.frame_stack = int(frame_stack if frame_stack is not None else (3 if image_obs else 1))
-        self.p_aug = float(p_aug if p_aug is not None else (0.5 if image_obs else 0.0))
-        self.offline_steps = 0  # gradient steps taken on offline data (drives the disc_coef schedule)
-        self.offline_buffer = None
-        self.val_buffer = None
-        self.online_objective: Optional[str] = None  # None while offline; see OnlineMixin
-        self._log_sums: Dict[str, th.Tensor] = {}
-        self._log_count = 0
         if _init_setup_model:
             self._setup_model()
 
     # ------------------------------------------------------------------------------------- set-up
-    def _setup_model(self) -> None:
-        self._setup_lr_schedule()
-        self.set_random_seed(self.seed)
-        # A private copy: the caller's dict must not learn our keys.
-        self.policy_kwargs = dict(self.policy_kwargs, n_critics=self.n_critics, causal=self.causal)
-        self.policy = self.policy_class(self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs)
-        self.policy = self.policy.to(self.device)
-        self._convert_train_freq()
-        # The online replay buffer is created when going online, never for offline training.
-        self.replay_buffer = None
+    def _policy_build_kwargs(self) -> Dict[str, Any]:
+        return dict(n_critics=self.n_critics, causal=self.causal)
 
-    def _excluded_save_params(self) -> list[str]:
-        return super()._excluded_save_params() + [
-            "dataset",
-            "val_dataset",
-            "offline_buffer",
-            "val_buffer",
-            "_log_sums",
-            "_compiled_losses",
-        ]
-
-    def _get_torch_save_params(self) -> Tuple[list[str], list[str]]:
-        # The optimizer (Adam moments) is saved too, so a loaded model trains on exactly.
-        return ["policy", "policy.optimizer"], []
-
-    def set_dataset(self, dataset: Any, val_dataset: Any = None) -> None:
-        """Use this offline data for the next ``learn`` (e.g. after ``CFQL.load``, which keeps no data)."""
-        self.dataset, self.val_dataset = dataset, val_dataset
-        self.offline_buffer = self.val_buffer = None
-
-    def _setup_offline_data(self) -> None:
-        if self.offline_buffer is not None:
-            return
-        from sb3_cfql.data.resolve import make_offline_buffers
-
-        self.offline_buffer, self.val_buffer = make_offline_buffers(
-            self.dataset,
-            self.val_dataset,
-            task_name=self.task_name,
-            observation_space=self.observation_space,
-            action_space=self.action_space,
-            device=self.device,
-            frame_stack=self.frame_stack,
-            success_timing=self.success_timing,
-            storage_device=self.storage_device,
-            confounder=self.confounder,
-            verbose=self.verbose,
-        )
+    def _on_learn_start(self, total_timesteps: int) -> None:
+        if self.disc_decay_steps is None:
+            self.disc_decay_steps = total_timesteps - self.num_timesteps
 
     # -------------------------------------------------------------------------------------- losses
+    def step_inputs(self) -> Dict[str, Any]:
+        """The discriminator coefficient of this step on its schedule [8]."""
+        return dict(disc_coef=self.disc_coef_at(self.offline_steps))
+
     def disc_coef_at(self, offline_step: int) -> float:
         """Discriminator coefficient ``c_t`` [8]."""
         if not self.disc_decay:
@@ -323,7 +233,7 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
             next_qs = self.policy.critic_target(batch.next_observations, next_actions).float()  # (K, B)
             next_q = next_qs.min(dim=0).values if self.q_agg == "min" else next_qs.mean(dim=0)
             masks = 1.0 - batch.dones.squeeze(-1)
-            target = batch.rewards.squeeze(-1) + self.gamma * masks * next_q
+            target = batch.rewards.squeeze(-1) + self.discount(batch) * masks * next_q
         qs = self.policy.critic.forward_features(critic_features, batch.actions).float()  # (K, B)
         return ((qs - target.unsqueeze(0)) ** 2).mean(), qs
 
@@ -381,7 +291,7 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
             loss = loss / q.abs().mean().detach()
         return loss
 
-    def compute_losses(
+    def compute_losses(  # type: ignore[override]
         self,
         batch: ReplayBufferSamples,
         causal_mask: Optional[th.Tensor] = None,
@@ -467,227 +377,49 @@ class CFQL(OnlineMixin, OffPolicyAlgorithm):
         )
         return losses
 
-    # -------------------------------------------------------------------------------------- update
-    def _augment(self, batch: ReplayBufferSamples) -> ReplayBufferSamples:
-        if self.p_aug <= 0.0 or not _has_image_obs(self.observation_space):
-            return batch
-        from sb3_cfql.common.augment import maybe_augment
-
-        obs, next_obs = maybe_augment(batch.observations, batch.next_observations, p_aug=self.p_aug)
-        return batch._replace(observations=obs, next_observations=next_obs)
-
-    def _update(self, batch: ReplayBufferSamples, causal_mask: Optional[th.Tensor] = None) -> Dict[str, th.Tensor]:
-        """One joint step: all losses from the pre-update parameters, Polyak with the pre-update critic,
-        then one Adam step [9, 9b]."""
-        batch = self._augment(batch)
-        disc_coef = self.disc_coef_at(self.offline_steps)
-        losses = self._losses(batch, causal_mask=causal_mask, disc_coef=disc_coef)
-        total = losses["total_loss"]
-        if self.check_finite and not bool(th.isfinite(total)):
-            bad = [k for k, v in losses.items() if not bool(th.isfinite(v).all())]
-            raise NonFiniteLossError(
-                f"non-finite loss at step {self.num_timesteps + 1} (update {self._n_updates + 1}): "
-                f"{', '.join(bad)} = {', '.join(f'{float(losses[k].detach()):.4g}' for k in bad)}. "
-                "Training stopped before the optimizer step; the parameters and saved checkpoints are unchanged."
+    # ------------------------------------------------------------------------------------- online
+    def _check_objective(self, objective: Optional[str]) -> str:
+        if objective is None:
+            objective = self.online_objective or "fql"
+        if objective not in ONLINE_OBJECTIVES:
+            raise ValueError(f"unknown online objective {objective!r}; expected one of {', '.join(map(repr, ONLINE_OBJECTIVES))}")
+        if objective in ("causal", "balanced") and not (self.causal and self.policy.discriminator is not None):
+            raise ValueError(
+                f"objective {objective!r} needs the CFQL objective (causal=True, with a discriminator); "
+                "this model is FQL: use objective='fql'"
             )
-        optimizer = self.policy.optimizer
-        optimizer.zero_grad(set_to_none=True)
-        total.backward()
-        # [9] Target update with the critic as it was before this step (one-step lag, as the reference).
-        polyak_update(self.policy.critic.parameters(), self.policy.critic_target.parameters(), self.tau)
-        optimizer.step()
-        losses["disc_coef"] = th.tensor(disc_coef)
-        return losses
+        return objective
 
-    def _losses(
-        self, batch: ReplayBufferSamples, causal_mask: Optional[th.Tensor] = None, disc_coef: float = 1.0
-    ) -> Dict[str, th.Tensor]:
-        """``compute_losses`` through the configured precision and compilation."""
-        fn = self.compute_losses
-        if self.torch_compile:
-            if self._compiled_losses is None:
-                options: Dict[str, Any] = dict(dynamic=False)
-                if isinstance(self.torch_compile, dict):
-                    options.update(self.torch_compile)
-                self._compiled_losses = th.compile(_own_code_copy(self.compute_losses), **options)
-            fn = self._compiled_losses
-            # A tensor, not a Python float: a decaying coefficient must not trigger a recompilation per step.
-            disc_coef = th.tensor(disc_coef, dtype=th.float32, device=self.device)  # type: ignore[assignment]
-            if self.device.type == "cuda":
-                # Under CUDA graphs (mode="reduce-overhead") each update is a new step whose replay may reuse
-                # the previous outputs' memory; they are consumed (backward, logs) before the next update.
-                th.compiler.cudagraph_mark_step_begin()
-        # Drawn outside the (possibly compiled) graph, in eager order, so both modes see the same numbers.
-        noises = self.draw_noises(batch.actions)
-        if self.precision == "bf16":
-            with th.autocast(device_type=self.device.type, dtype=th.bfloat16):
-                return fn(batch, causal_mask=causal_mask, disc_coef=disc_coef, noises=noises)
-        return fn(batch, causal_mask=causal_mask, disc_coef=disc_coef, noises=noises)
-
-    def _accumulate_logs(self, losses: Dict[str, th.Tensor]) -> None:
-        for key, value in losses.items():
-            value = value.detach()
-            self._log_sums[key] = self._log_sums[key] + value if key in self._log_sums else value.clone()
-        self._log_count += 1
-
-    def _record_logs(self) -> None:
-        if self._log_count == 0:
+    @contextlib.contextmanager
+    def _objective_scope(self, objective: str) -> Iterator[None]:
+        """Within the scope, ``compute_losses`` follows ``objective`` ("fql": no discriminator, mean Q)."""
+        if objective != "fql":
+            yield
             return
-        for key, value in self._log_sums.items():
-            self.logger.record(f"train/{key}", float(value) / self._log_count)
-        self._log_sums, self._log_count = {}, 0
-        self.logger.record("train/n_updates", self._n_updates)
-        if self.val_buffer is not None:
-            self.policy.set_training_mode(False)
-            with th.no_grad():
-                val_losses = self.compute_losses(
-                    self.val_buffer.sample(self.batch_size), disc_coef=self.disc_coef_at(self.offline_steps)
-                )
-            for key in ("critic_loss", "bc_flow_loss", "distill_loss", "disc_loss", "q", "total_loss"):
-                if key in val_losses:
-                    self.logger.record(f"train/val_{key}", float(val_losses[key]))
-            self.policy.set_training_mode(True)
+        causal = self.causal
+        self.causal = False
+        try:
+            yield
+        finally:
+            self.causal = causal
 
-    def train(self, gradient_steps: int, batch_size: int = 256) -> None:
-        """``gradient_steps`` updates on offline minibatches (online: see ``OnlineMixin.train_online``)."""
-        if self.online_objective is not None:
-            return self.train_online(gradient_steps, batch_size)
-        self.policy.set_training_mode(True)
-        self._update_learning_rate(self.policy.optimizer)
-        for _ in range(gradient_steps):
-            batch = self.offline_buffer.sample(batch_size)
-            losses = self._update(batch)
-            self.offline_steps += 1
-            self._n_updates += 1
-            self._accumulate_logs(losses)
-
-    # -------------------------------------------------------------------------------------- learn
-    def learn(
-        self: SelfCFQL,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        log_interval: int = 1000,
-        tb_log_name: str = "CFQL",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfCFQL:
-        """Train offline: one gradient step per timestep, no environment interaction.
-
-        :param total_timesteps: number of gradient steps (offline updates)
-        :param callback: SB3 callback(s), called after every step (EvalCallback, CheckpointCallback, ...)
-        :param log_interval: dump the logs (means over the interval, validation losses) every this many steps
-        :param tb_log_name: name of the run for tensorboard
-        :param reset_num_timesteps: whether to reset the step counter (``False`` continues a run, with the
-            ``disc_coef`` schedule where it was)
-        :param progress_bar: display a progress bar (tqdm and rich)
-        """
-        self._setup_offline_data()
-        total_timesteps, callback = self._setup_learn(
-            total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
-        )
-        if reset_num_timesteps:
-            self.offline_steps = 0
-        if self.disc_decay_steps is None:
-            self.disc_decay_steps = total_timesteps - self.num_timesteps
-        callback.on_training_start(locals(), globals())
-        self._log_sums, self._log_count = {}, 0
-        while self.num_timesteps < total_timesteps:
-            self.train(gradient_steps=1, batch_size=self.batch_size)
-            self.num_timesteps += 1
-            self._update_current_progress_remaining(self.num_timesteps, self._total_timesteps)
-            callback.update_locals(locals())
-            if not callback.on_step():
-                break
-            if log_interval > 0 and self.num_timesteps % log_interval == 0:
-                self._dump_offline_logs()
-        if self._log_count:
-            self._dump_offline_logs()
-        callback.on_training_end()
-        return self
-
-    def _dump_offline_logs(self) -> None:
-        self._record_logs()
-        elapsed = max(time.time_ns() - self.start_time, 1) / 1e9
-        self.logger.record("time/updates_per_s", int((self.num_timesteps - self._num_timesteps_at_start) / elapsed))
-        self.logger.record("time/time_elapsed", int(elapsed), exclude="tensorboard")
-        self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
-        self.logger.dump(step=self.num_timesteps)
-
-    # ------------------------------------------------------------------------------- save / load
-    def save(
-        self,
-        path: Union[str, pathlib.Path, io.BufferedIOBase],
-        exclude: Optional[Iterable[str]] = None,
-        include: Optional[Iterable[str]] = None,
-    ) -> None:
-        """SB3's zip format, written atomically: a crash mid-save leaves the previous file intact."""
-        if isinstance(path, (str, pathlib.Path)):
-            path = pathlib.Path(path)
-            if path.suffix == "":
-                path = path.with_suffix(".zip")
-            tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-            try:
-                super().save(tmp, exclude=exclude, include=include)
-                os.replace(tmp, path)
-            finally:
-                if tmp.exists():
-                    tmp.unlink()
-        else:
-            super().save(path, exclude=exclude, include=include)
+    def sample_online_batch(self, objective: str, batch_size: int) -> Tuple[Any, Dict[str, Any]]:
+        """Balanced: half offline rows with CFQL's objective, half online rows with FQL's (``causal_mask``);
+        otherwise a batch from the union of the offline and online data."""
+        if objective == "balanced":
+            batch, mask = self.sample_balanced(batch_size)
+            return batch, dict(causal_mask=mask)
+        return self.sample_union(batch_size), {}
 
 
 class FQL(CFQL):
     """Flow Q-Learning (Park et al., 2025): CFQL with the causal term off (no discriminator).
 
-    Takes the same arguments as :class:`CFQL` (``causal`` is fixed to False).
+    Takes the same arguments as :class:`CFQL` (``causal`` is fixed to False). Its online objective is "fql".
     """
+
+    online_objectives: ClassVar[Tuple[str, ...]] = ("fql",)
 
     def __init__(self, policy: Union[str, Type[CFQLPolicy]], env: Union[GymEnv, str], *args: Any, **kwargs: Any):
         kwargs["causal"] = False
         super().__init__(policy, env, *args, **kwargs)
-
-
-def _has_image_obs(space: spaces.Space) -> bool:
-    if isinstance(space, spaces.Dict):
-        return any(is_image_space(s, check_channels=False) for s in space.spaces.values())
-    return is_image_space(space, check_channels=False)
-
-
-def _env_task_name(env: Any) -> Optional[str]:
-    """The registered id of an env (or the env string), used to find its OGBench dataset and alpha."""
-    if isinstance(env, str):
-        return env
-    try:
-        from stable_baselines3.common.vec_env import VecEnv
-
-        if isinstance(env, VecEnv):
-            specs = env.get_attr("spec")
-            return specs[0].id if specs and specs[0] is not None else None
-        spec = getattr(env, "spec", None) or getattr(getattr(env, "unwrapped", None), "spec", None)
-        return getattr(spec, "id", None)
-    except Exception:  # pragma: no cover - exotic envs
-        return None
-
-
-def _maybe_wrap_frame_stack(env: Any, policy: Any, frame_stack: Optional[int]) -> Any:
-    """Wrap a single env with raw RGB frames (H, W, 3), or a ``Dict`` env with such image keys, so that acting
-    sees the same frame stacks as training (an env already stacked, e.g. by ``sb3_cfql.make_env``, is left alone)."""
-    import gymnasium as gym
-
-    if isinstance(env, str) or not isinstance(env, gym.Env):
-        return env
-    k = 3 if frame_stack is None else int(frame_stack)
-    if k <= 1:
-        return env
-    from sb3_cfql.common.wrappers import FrameStackChannels
-
-    space = env.observation_space
-    if isinstance(space, spaces.Dict):
-        raw_keys = [key for key, subspace in space.spaces.items() if _is_raw_rgb(subspace)]
-        return FrameStackChannels(env, k, keys=raw_keys) if raw_keys else env
-    return FrameStackChannels(env, k) if _is_raw_rgb(space) else env
-
-
-def _is_raw_rgb(space: spaces.Space) -> bool:
-    """A single channel-last RGB frame ``(H, W, 3)`` (not yet stacked)."""
-    return isinstance(space, spaces.Box) and len(space.shape) == 3 and space.shape[-1] == 3 and is_image_space(space)

@@ -1,6 +1,6 @@
 """Networks of CFQL / FQL and the ``MlpPolicy`` / ``CnnPolicy`` / ``MultiInputPolicy`` aliases.
 
-Four networks, as in the reference (``spec/ALGORITHM.md``, Architecture), each with its own encoder
+Four networks, as in the reference (``docs/algorithms.md``, FQL and CFQL), each with its own encoder
 (a features extractor; for states SB3's ``FlattenExtractor``, which has no parameters):
 
 - ``critic``: ensemble ``Q_k(s, a)``, k = 1..K, input ``[enc(s), a]``, LayerNorm, plus ``critic_target``
@@ -9,79 +9,33 @@ Four networks, as in the reference (``spec/ALGORITHM.md``, Architecture), each w
 - ``actor``: the one-step policy ``mu(s, z)``, input ``[enc(s), z]``; it is the policy that acts;
 - ``discriminator``: ``D(s, a)``, one logit, input ``[enc(s), a]``, LayerNorm (CFQL only).
 
-Actions live in [-1, 1] inside the networks; ``predict`` rescales them to the env's bounds
-(SB3's ``squash_output`` convention).
-
-Image observations reach the encoders as SB3 lays them out: uint8, channel-first, ``(B, 3 * k, H, W)``
-for ``k`` stacked frames (oldest frame first), both from ``OfflineReplayBuffer`` and from a
-``FrameStackChannels`` env behind SB3's ``VecTransposeImage``. The IMPALA encoders divide by 255
-themselves; any other extractor (e.g. SB3's ``NatureCNN``) gets SB3's usual ``/ 255`` preprocessing.
+The shared pieces (``EncodedNet``, ``CriticEnsemble``, the base ``OfflinePolicy``) live in
+:mod:`sb3_cfql.common.policies`.
 """
 
 from __future__ import annotations
 
-import copy
-from typing import Any, Dict, List, Optional, Sequence, Type, Union
+from typing import Any, Dict, List, Optional, Type, Union
 
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.preprocessing import preprocess_obs
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
-from torch import nn
 
 from sb3_cfql.common.networks import MLP, EnsembleMLP
+from sb3_cfql.common.policies import (  # noqa: F401  (EncodedNet, CriticEnsemble: importable from here as before)
+    SELF_SCALING_EXTRACTORS,
+    ActingModule,
+    CriticEnsemble,
+    EncodedNet,
+    OfflinePolicy,
+)
 from sb3_cfql.common.torch_layers import ImpalaCombinedExtractor, ImpalaEncoder
 
 NET_NAMES = ("critic", "flow", "actor", "discriminator")
 
-#: Extractors that divide uint8 images by 255 themselves (SB3 must not scale their input again).
-SELF_SCALING_EXTRACTORS = (ImpalaEncoder, ImpalaCombinedExtractor)
 
-
-class EncodedNet(nn.Module):
-    """An encoder followed by a head that takes ``[enc(s), *extra_inputs]``.
-
-    :param encoder: the network's own features extractor
-    :param head: the MLP (or ensemble) on ``[enc(s), *extra_inputs]``
-    :param observation_space: the policy's observation space (for SB3's ``preprocess_obs``)
-    :param normalize_images: divide images by 255 before the encoder; ignored (never scaled twice) for
-        extractors in ``SELF_SCALING_EXTRACTORS``
-    """
-
-    def __init__(
-        self,
-        encoder: BaseFeaturesExtractor,
-        head: nn.Module,
-        observation_space: spaces.Space,
-        normalize_images: bool = True,
-    ):
-        super().__init__()
-        self.encoder = encoder
-        self.head = head
-        self.observation_space = observation_space
-        self.normalize_images = bool(normalize_images) and not isinstance(encoder, SELF_SCALING_EXTRACTORS)
-
-    def encode(self, obs: PyTorchObs) -> th.Tensor:
-        """``enc(s)``: SB3's preprocessing (float cast, one-hot, optional ``/ 255``), then the encoder."""
-        return self.encoder(preprocess_obs(obs, self.observation_space, normalize_images=self.normalize_images))
-
-    def forward_features(self, features: th.Tensor, *inputs: th.Tensor, **kwargs: Any) -> th.Tensor:
-        return self.head(th.cat([features, *inputs], dim=-1), **kwargs)
-
-    def forward(self, obs: PyTorchObs, *inputs: th.Tensor, **kwargs: Any) -> th.Tensor:
-        return self.forward_features(self.encode(obs), *inputs, **kwargs)
-
-
-class CriticEnsemble(EncodedNet):
-    """``Q_k(s, a)`` for all k at once; returns ``(K, B)``."""
-
-    def forward_features(self, features: th.Tensor, actions: th.Tensor, detach_params: bool = False) -> th.Tensor:
-        return self.head(th.cat([features, actions], dim=-1), detach_params=detach_params).squeeze(-1)
-
-
-class CFQLPolicy(BasePolicy):
+class CFQLPolicy(OfflinePolicy):
     """Policy (all networks) of CFQL and FQL.
 
     :param observation_space: observation space
@@ -110,6 +64,10 @@ class CFQLPolicy(BasePolicy):
         kernel; pass ``fused=False`` or ``foreach=...`` to choose another implementation)
     """
 
+    net_names = NET_NAMES
+    target_names = ("critic_target",)
+    algorithm_name = "CFQL"
+
     def __init__(
         self,
         observation_space: spaces.Space,
@@ -128,64 +86,47 @@ class CFQLPolicy(BasePolicy):
         optimizer_class: Type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: Optional[Dict[str, Any]] = None,
     ):
-        if not isinstance(action_space, spaces.Box):
-            raise ValueError(f"CFQL needs a continuous (Box) action space, got {action_space}")
-        super().__init__(
-            observation_space,
-            action_space,
-            features_extractor_class,
-            features_extractor_kwargs,
-            optimizer_class=optimizer_class,
-            optimizer_kwargs=optimizer_kwargs,
-            squash_output=True,
-            normalize_images=normalize_images,
-        )
-        if net_arch is None:
-            net_arch = [512, 512, 512, 512]
-        if isinstance(net_arch, dict):
-            unknown = set(net_arch) - set(NET_NAMES)
-            if unknown:
-                raise ValueError(f"net_arch has unknown keys {sorted(unknown)}; expected some of {NET_NAMES}")
-            arch = {name: list(net_arch.get(name, [512, 512, 512, 512])) for name in NET_NAMES}
-        else:
-            arch = {name: list(net_arch) for name in NET_NAMES}
-        self.net_arch = net_arch
         self.n_critics = n_critics
         self.causal = causal
         self.critic_layer_norm = critic_layer_norm
         self.actor_layer_norm = actor_layer_norm
         self.discriminator_layer_norm = discriminator_layer_norm
-        self.share_features_extractor = share_features_extractor
-        self.action_dim = int(action_space.shape[0])
-        self._build(arch, lr_schedule)
+        super().__init__(
+            observation_space,
+            action_space,
+            lr_schedule,
+            net_arch=net_arch,
+            features_extractor_class=features_extractor_class,
+            features_extractor_kwargs=features_extractor_kwargs,
+            share_features_extractor=share_features_extractor,
+            normalize_images=normalize_images,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+        )
+        self._build(self.arch, lr_schedule)
 
     def _build(self, arch: Dict[str, List[int]], lr_schedule: Schedule) -> None:
-        shared = self.make_features_extractor() if self.share_features_extractor else None
-
-        def encoder() -> BaseFeaturesExtractor:
-            return shared if shared is not None else self.make_features_extractor()
-
         act = self.action_dim
         obs_space = self.observation_space
         scale = self.normalize_images
-        enc = encoder()
+        enc = self.make_encoder()
         self.critic = CriticEnsemble(
             enc,
             EnsembleMLP(self.n_critics, enc.features_dim + act, arch["critic"], 1, layer_norm=self.critic_layer_norm),
             obs_space,
             scale,
         )
-        enc = encoder()
+        enc = self.make_encoder()
         self.flow = EncodedNet(
             enc, MLP(enc.features_dim + act + 1, arch["flow"], act, layer_norm=self.actor_layer_norm), obs_space, scale
         )
-        enc = encoder()
+        enc = self.make_encoder()
         self.actor = EncodedNet(
             enc, MLP(enc.features_dim + act, arch["actor"], act, layer_norm=self.actor_layer_norm), obs_space, scale
         )
         self.discriminator: Optional[EncodedNet] = None
         if self.causal:
-            enc = encoder()
+            enc = self.make_encoder()
             self.discriminator = EncodedNet(
                 enc,
                 MLP(enc.features_dim + act, arch["discriminator"], 1, layer_norm=self.discriminator_layer_norm),
@@ -193,49 +134,26 @@ class CFQLPolicy(BasePolicy):
                 scale,
             )
         # The target critic copies the critic with its encoder (a shared encoder is copied too).
-        self.critic_target = copy.deepcopy(self.critic)
-        self.critic_target.requires_grad_(False)
-
-        params = [p for name, p in self.named_parameters() if not name.startswith("critic_target.")]
-        # A shared encoder appears under several names; one Adam state per tensor.
-        unique = list({id(p): p for p in params}.values())
-        optimizer_kwargs = dict(self.optimizer_kwargs)
-        if self.optimizer_class is th.optim.Adam and not {"fused", "foreach"} & set(optimizer_kwargs):
-            # The same Adam update in one fused kernel (measurably faster on CPU and CUDA).
-            optimizer_kwargs["fused"] = True
-        self.optimizer = self.optimizer_class(unique, lr=lr_schedule(1), **optimizer_kwargs)
+        self.critic_target = self.make_target(self.critic)
+        self.make_optimizer(lr_schedule)
 
     def _get_constructor_parameters(self) -> Dict[str, Any]:
         data = super()._get_constructor_parameters()
         data.update(
             dict(
-                net_arch=self.net_arch,
                 n_critics=self.n_critics,
                 causal=self.causal,
                 critic_layer_norm=self.critic_layer_norm,
                 actor_layer_norm=self.actor_layer_norm,
                 discriminator_layer_norm=self.discriminator_layer_norm,
-                features_extractor_class=self.features_extractor_class,
-                features_extractor_kwargs=self.features_extractor_kwargs,
-                share_features_extractor=self.share_features_extractor,
-                lr_schedule=self._dummy_schedule,
-                optimizer_class=self.optimizer_class,
-                optimizer_kwargs=self.optimizer_kwargs,
             )
         )
         return data
-
-    @staticmethod
-    def _dummy_schedule(progress_remaining: float) -> float:
-        return 0.0
 
     # ----------------------------------------------------------------------------------------- acting
     def one_step_actions(self, obs: PyTorchObs, noise: th.Tensor) -> th.Tensor:
         """``clip(mu(s, z), -1, 1)``: the action the policy takes for noise ``z``."""
         return self.actor(obs, noise).clamp(-1.0, 1.0)
-
-    def forward(self, obs: PyTorchObs, deterministic: bool = False) -> th.Tensor:
-        return self._predict(obs, deterministic=deterministic)
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
         """Stochastic by default (noise ``z ~ N(0, I)``, as the reference evaluates);
@@ -246,12 +164,9 @@ class CFQLPolicy(BasePolicy):
         noise = th.zeros(shape, device=features.device) if deterministic else th.randn(shape, device=features.device)
         return self.actor.forward_features(features, noise).clamp(-1.0, 1.0)
 
-    def set_training_mode(self, mode: bool) -> None:
-        for name in ("critic", "flow", "actor", "discriminator"):
-            module = getattr(self, name)
-            if module is not None:
-                module.train(mode)
-        self.training = mode
+    def acting_module(self) -> ActingModule:
+        """``(obs, z) -> clip(mu(s, z), -1, 1)``: the one-step policy, the noise as an input (for export)."""
+        return ActingModule(self.one_step_actions, {"actor": self.actor}, takes_noise=True, action_dim=self.action_dim)
 
     # ------------------------------------------------------------------------------------ flow policy
     @th.no_grad()

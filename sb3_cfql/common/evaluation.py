@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from typing import Any, Dict, List
+from typing import Any, Dict, List, Optional
 
 import gymnasium as gym
 import numpy as np
@@ -14,12 +14,13 @@ def evaluate(
     model: Any,
     env: Any,
     n_eval_episodes: int = 50,
-    deterministic: bool = False,
+    deterministic: Optional[bool] = None,
     seed: Any = None,
 ) -> Dict[str, Any]:
     """Run ``n_eval_episodes`` episodes and report success rate and return.
 
-    Stochastic by default, as the reference evaluates (its flow policies sample noise). Episodes are
+    By default each algorithm acts as its reference agent evaluates: the flow policies (FQL, CFQL) with fresh
+    noise, the Gaussian ones (IQL, ReBRAC) with their mean (the model's ``eval_deterministic``). Episodes are
     spread evenly over the envs of a VecEnv (as SB3's ``evaluate_policy`` does, so that short episodes
     do not bias the result), and all envs act from one batched ``predict`` call per step.
 
@@ -27,11 +28,14 @@ def evaluate(
     :param env: a gymnasium env or a VecEnv (build it with ``sb3_cfql.make_vec_env`` to see the same
         confounder and frame stacking as the data)
     :param n_eval_episodes: number of episodes
-    :param deterministic: ``predict``'s flag (``True`` feeds zero noise to the one-step policy)
+    :param deterministic: ``predict``'s flag (``True`` feeds zero noise to the one-step policy); ``None`` takes
+        the model's ``eval_deterministic`` (False when it has none)
     :param seed: seed for the env resets
     :return: dict with ``success_rate``, ``return_mean``, ``return_std``, ``length_mean``, ``successes``,
         ``returns``, ``lengths``, ``episodes_per_s``
     """
+    if deterministic is None:
+        deterministic = bool(getattr(model, "eval_deterministic", False))
     if isinstance(env, gym.Env):
         env = DummyVecEnv([lambda: env])
     assert isinstance(env, VecEnv)

@@ -1,12 +1,20 @@
-"""Offline-to-online fine-tuning of :class:`~sb3_cfql.CFQL` (``spec/ALGORITHM.md`` item 10).
+"""Offline-to-online fine-tuning of every algorithm of the package (``docs/online.md``).
 
 ``model.learn(N)`` trains offline; ``model.learn_online(T, objective=...)`` then runs SB3's own
 off-policy loop (``OffPolicyAlgorithm.learn``: ``collect_rollouts`` + ``train``), so ``train_freq``,
 ``gradient_steps``, ``learning_starts``, callbacks and the ``rollout/`` statistics behave as for SAC/TD3.
 
-The online transitions go to an SB3 ``ReplayBuffer`` (``self.replay_buffer``, the buffer that
+The online transitions go to an online replay buffer (``self.replay_buffer``, the buffer that
 ``save_replay_buffer`` / ``load_replay_buffer`` handle); the offline data stays in
-``self.offline_buffer``. The objectives:
+``self.offline_buffer``. Each algorithm names its objectives in ``online_objectives`` (the first is the
+default). By default they are:
+
+- ``"same"``: the algorithm's offline objective, on batches drawn uniformly from the union of the offline
+  and online transitions (as the reference agents do by keeping the offline data in their replay buffer);
+- ``"balanced"``: the same objective, half of each batch from the offline data and half from the online
+  buffer (the reference's ``balanced_sampling``).
+
+CFQL's objectives (:class:`~sb3_cfql.CFQL`):
 
 - ``"fql"``: the paper's switch (the reference's online phase): no discriminator loss and
   ``q = mean_k Q_k``. Batches are drawn uniformly from the union of the offline and online transitions,
@@ -21,7 +29,7 @@ from __future__ import annotations
 import contextlib
 import io
 import pathlib
-from typing import Any, Iterator, List, Optional, Tuple, TypeVar, Union
+from typing import Any, ContextManager, Dict, List, Optional, Tuple, TypeVar, Union
 
 import numpy as np
 import torch as th
@@ -32,19 +40,21 @@ from stable_baselines3.common.type_aliases import MaybeCallback
 
 SelfOnline = TypeVar("SelfOnline", bound="OnlineMixin")
 
-#: The online objectives accepted by :meth:`OnlineMixin.learn_online`.
-ONLINE_OBJECTIVES = ("fql", "causal", "balanced")
+#: The online objectives of an algorithm that does not name its own.
+DEFAULT_ONLINE_OBJECTIVES = ("same", "balanced")
 
 
 class OnlineMixin:
-    """Online fine-tuning methods of :class:`~sb3_cfql.CFQL` (it comes first in the MRO, before
-    ``OffPolicyAlgorithm``, so its overrides of SB3's hooks apply to CFQL).
+    """Online fine-tuning methods of the offline algorithms (it comes first in the MRO, before
+    ``OffPolicyAlgorithm``, so its overrides of SB3's hooks apply).
 
     State kept on the model (and saved with it): ``online_objective`` (``None`` while offline) and
     ``online_start_timesteps`` (``num_timesteps`` when the online phase began: ``learning_starts``
     counts from there).
     """
 
+    #: the objectives ``learn_online`` accepts (the first is the default)
+    online_objectives: Tuple[str, ...] = DEFAULT_ONLINE_OBJECTIVES
     online_objective: Optional[str] = None
     online_start_timesteps: int = 0
     _online_learning: bool = False  # True only inside learn_online (not saved)
@@ -56,7 +66,7 @@ class OnlineMixin:
         objective: Optional[str] = None,
         callback: MaybeCallback = None,
         log_interval: int = 4,
-        tb_log_name: str = "CFQL",
+        tb_log_name: Optional[str] = None,
         reset_num_timesteps: bool = False,
         progress_bar: bool = False,
     ) -> SelfOnline:
@@ -70,14 +80,15 @@ class OnlineMixin:
         "balanced" only).
 
         :param total_timesteps: number of environment steps (summed over the envs of a VecEnv)
-        :param objective: "fql" (the paper's switch: no discriminator, mean Q, batches from offline and
-            online data together), "causal" (CFQL's objective on the same batches) or "balanced" (half
-            offline with CFQL, half online with FQL). ``None`` keeps the objective of the current online
-            phase (e.g. after ``CFQL.load``), "fql" when there is none
+        :param objective: one of the algorithm's ``online_objectives`` (CFQL: "fql", the paper's switch: no
+            discriminator, mean Q, batches from offline and online data together; "causal", CFQL's objective
+            on the same batches; "balanced", half offline with CFQL, half online with FQL. Others: "same"
+            or "balanced"). ``None`` keeps the objective of the current online phase (e.g. after ``load``),
+            the first of ``online_objectives`` when there is none
         :param callback: SB3 callback(s) called at every environment step
         :param log_interval: dump the logs every this many episodes
-        :param tb_log_name: name of the run for tensorboard; the default continues the offline run's
-            folder when ``reset_num_timesteps=False``
+        :param tb_log_name: name of the run for tensorboard (default: the algorithm's name, which continues
+            the offline run's folder when ``reset_num_timesteps=False``)
         :param reset_num_timesteps: reset the step counter (``False``, the default, continues the offline
             count so that both phases share one x-axis)
         :param progress_bar: display a progress bar (tqdm and rich)
@@ -95,12 +106,12 @@ class OnlineMixin:
         self.online_objective = objective
         self._online_learning = True
         try:
-            # SB3's OffPolicyAlgorithm.learn (CFQL.learn is the offline loop and is skipped on purpose).
+            # SB3's OffPolicyAlgorithm.learn (the algorithm's own learn is the offline loop, skipped on purpose).
             super().learn(  # type: ignore[misc]
                 total_timesteps,
                 callback=callback,
                 log_interval=log_interval,
-                tb_log_name=tb_log_name,
+                tb_log_name=tb_log_name or type(self).__name__,
                 reset_num_timesteps=reset_num_timesteps,
                 progress_bar=progress_bar,
             )
@@ -110,13 +121,11 @@ class OnlineMixin:
 
     def _check_objective(self, objective: Optional[str]) -> str:
         if objective is None:
-            objective = self.online_objective or "fql"
-        if objective not in ONLINE_OBJECTIVES:
-            raise ValueError(f"unknown online objective {objective!r}; expected one of {', '.join(map(repr, ONLINE_OBJECTIVES))}")
-        if objective in ("causal", "balanced") and not (self.causal and self.policy.discriminator is not None):
+            objective = self.online_objective or self.online_objectives[0]
+        if objective not in self.online_objectives:
             raise ValueError(
-                f"objective {objective!r} needs the CFQL objective (causal=True, with a discriminator); "
-                "this model is FQL: use objective='fql'"
+                f"unknown online objective {objective!r} for {type(self).__name__}; expected one of "
+                f"{', '.join(map(repr, self.online_objectives))}"
             )
         return objective
 
@@ -179,10 +188,11 @@ class OnlineMixin:
         return parts[0] if len(parts) == 1 else concat_samples(*parts)
 
     def sample_balanced(self, batch_size: int) -> Tuple[Any, th.Tensor]:
-        """Half a batch from the offline data, half from the online buffer, and the matching ``causal_mask``.
+        """Half a batch from the offline data, half from the online buffer, and a per-row mask of the halves.
 
         :param batch_size: number of transitions (``batch_size // 2`` offline rows first, then the online ones)
-        :return: the batch and the per-row mask (1.0 offline: CFQL objective; 0.0 online: FQL objective)
+        :return: the batch and the per-row mask (1.0 offline rows, 0.0 online rows; CFQL's balanced objective
+            applies its causal objective where it is 1)
         """
         if batch_size < 2:
             raise ValueError(f"the balanced objective needs batch_size >= 2, got {batch_size}")
@@ -195,21 +205,19 @@ class OnlineMixin:
         return batch, mask
 
     # -------------------------------------------------------------------------------- training
-    @contextlib.contextmanager
-    def _objective_scope(self, objective: str) -> Iterator[None]:
-        """Within the scope, ``compute_losses`` follows ``objective`` ("fql": no discriminator, mean Q)."""
-        if objective != "fql":
-            yield
-            return
-        causal = self.causal
-        self.causal = False
-        try:
-            yield
-        finally:
-            self.causal = causal
+    def _objective_scope(self, objective: str) -> ContextManager[None]:
+        """A context within which ``compute_losses`` follows ``objective`` (default: nothing to change)."""
+        return contextlib.nullcontext()
+
+    def sample_online_batch(self, objective: str, batch_size: int) -> Tuple[Any, Dict[str, Any]]:
+        """An online-phase minibatch and the extra arguments of ``compute_losses`` that come with it:
+        half offline, half online for "balanced", the union of both otherwise."""
+        if objective == "balanced":
+            return self.sample_balanced(batch_size)[0], {}
+        return self.sample_union(batch_size), {}
 
     def train_online(self, gradient_steps: int, batch_size: int = 256) -> None:
-        """``gradient_steps`` online updates (called by ``CFQL.train`` while ``online_objective`` is set).
+        """``gradient_steps`` online updates (called by ``train`` while ``online_objective`` is set).
 
         :param gradient_steps: number of updates
         :param batch_size: minibatch size
@@ -220,13 +228,9 @@ class OnlineMixin:
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
         for _ in range(gradient_steps):
-            if objective == "balanced":
-                batch, causal_mask = self.sample_balanced(batch_size)
-                losses = self._update(batch, causal_mask=causal_mask)
-            else:
-                batch = self.sample_union(batch_size)
-                with self._objective_scope(objective):
-                    losses = self._update(batch)
+            batch, extras = self.sample_online_batch(objective, batch_size)
+            with self._objective_scope(objective):
+                losses = self._update(batch, **extras)
             self._n_updates += 1
             self._accumulate_logs(losses)
 
@@ -267,6 +271,12 @@ class OnlineMixin:
         """
         if self.replay_buffer is None:
             raise ValueError("there is no online replay buffer yet: it is created by learn_online")
+        if isinstance(path, (str, pathlib.Path)):
+            from sb3_cfql.common.save_util import save_replay_buffer_file
+
+            # Written atomically, with a sha256 trailer that load_replay_buffer checks (SB3 still reads it).
+            save_replay_buffer_file(self.replay_buffer, path)
+            return
         super().save_replay_buffer(path)  # type: ignore[misc]
 
     def load_replay_buffer(self, path: Union[str, pathlib.Path, io.BufferedIOBase], truncate_last_traj: bool = True) -> None:
@@ -275,7 +285,16 @@ class OnlineMixin:
         :param path: the pickle file
         :param truncate_last_traj: see SB3 (``HerReplayBuffer`` only)
         """
-        super().load_replay_buffer(path, truncate_last_traj)  # type: ignore[misc]
+        if isinstance(path, (str, pathlib.Path)):
+            from stable_baselines3.common.buffers import BaseBuffer
+
+            from sb3_cfql.common.save_util import load_replay_buffer_file
+
+            # A truncated or corrupted file, or a pickle of something else, is named as such.
+            self.replay_buffer = load_replay_buffer_file(path, expected_type=BaseBuffer)
+            self.replay_buffer.device = self.device
+        else:
+            super().load_replay_buffer(path, truncate_last_traj)  # type: ignore[misc]
         self._setup_online_buffer()  # checks its n_envs and spaces against the model's
 
 

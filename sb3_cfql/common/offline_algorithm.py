@@ -1,0 +1,621 @@
+"""The base of every algorithm of the package: an SB3 ``OffPolicyAlgorithm`` that trains from offline data.
+
+:class:`OfflineAlgorithm` owns what all algorithms share, so that a new one supplies only its networks
+(a policy, see :class:`~sb3_cfql.common.policies.OfflinePolicy`), its losses and, where needed, its
+update schedule (``docs/algorithms.md``, "Adding an algorithm"):
+
+- the data arguments (``dataset``, ``val_dataset``, ``confounder``, ``frame_stack``, ``p_aug``,
+  ``storage_device``, ``success_timing``) and the offline buffers built from them;
+- the offline ``learn`` (SB3 callbacks at every step, progress bar, ``train/`` logs averaged over the log
+  interval, validation losses of the keys in ``val_loss_keys``);
+- one update step: all losses from the pre-update parameters (``compute_losses``), a finite-loss guard,
+  Polyak averaging of the targets with the pre-update networks, then one optimizer step, as the
+  reference agents do;
+- one runner for ``torch_compile`` and ``precision``, which validation goes through too;
+- atomic saves and online fine-tuning (:class:`~sb3_cfql.common.online.OnlineMixin`).
+
+A subclass implements:
+
+- ``compute_losses(batch, noises, **inputs) -> dict`` with a ``"total_loss"`` entry (the sum that is
+  differentiated) and any other entries to log as ``train/<key>``;
+- optionally ``draw_noises(actions)`` (the update's random numbers, drawn outside a compiled graph in a
+  fixed order), ``step_inputs()`` (per-step scalars, e.g. a loss coefficient on a schedule; floats become
+  tensors under ``torch_compile``), ``targets_to_update()``, ``sample_offline_batch``, ``_on_learn_start``
+  and ``_policy_build_kwargs``.
+"""
+
+from __future__ import annotations
+
+import inspect
+import io
+import pathlib
+import time
+import types
+from typing import Any, Callable, ClassVar, Dict, Iterable, List, Optional, Sequence, Tuple, Type, TypeVar, Union
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.preprocessing import is_image_space
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, ReplayBufferSamples, Schedule
+from stable_baselines3.common.utils import polyak_update
+
+from sb3_cfql.common.online import OnlineMixin
+from sb3_cfql.common.policies import OfflinePolicy
+from sb3_cfql.common.validation import (
+    HyperparameterError,
+    check,
+    check_choice,
+    check_learning_rate,
+    check_number,
+    check_type,
+)
+
+SelfOfflineAlgorithm = TypeVar("SelfOfflineAlgorithm", bound="OfflineAlgorithm")
+
+PRECISIONS = ("fp32", "bf16")
+SUCCESS_TIMINGS = ("post", "pre")
+
+
+class NonFiniteLossError(FloatingPointError):
+    """A loss became NaN or infinite; raised before the optimizer step so the parameters stay finite."""
+
+
+def _own_code_copy(method: Callable[..., Any]) -> Callable[..., Any]:
+    """The bound method with a private copy of its code object. ``torch.compile`` keeps its compiled
+    graphs per code object, with a limit of 8 (``torch._dynamo.config.recompile_limit``): models that share
+    ``compute_losses`` but differ in shapes, precision or hyperparameters would each add one, and past the
+    limit every model falls back to eager mode. A copy per model gives each model its own cache."""
+    func = method.__func__  # type: ignore[attr-defined]
+    copy = types.FunctionType(func.__code__.replace(), func.__globals__, func.__name__, func.__defaults__, func.__closure__)
+    copy.__kwdefaults__, copy.__qualname__, copy.__doc__ = func.__kwdefaults__, func.__qualname__, func.__doc__
+    return types.MethodType(copy, method.__self__)  # type: ignore[attr-defined]
+
+
+class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
+    """
+    Base class of the offline algorithms (CFQL, FQL, IQL, ReBRAC, ...): ``learn`` trains from a dataset,
+    one gradient step per timestep and no environment interaction; ``learn_online`` fine-tunes in the env.
+
+    :param policy: the policy model ("MlpPolicy", "CnnPolicy", "MultiInputPolicy" or a class)
+    :param env: the environment (used for its spaces, to find the matching OGBench dataset, and online)
+    :param learning_rate: learning rate of the optimizer (one Adam over all networks), or a schedule
+    :param dataset: offline data: ``None`` finds the OGBench dataset matching the env's task in the OGBench
+        folder; an OGBench dataset name; a path (``.npz``, ``.h5``); an ``OfflineDataset``; or a dict of arrays
+    :param val_dataset: validation data in the same forms; ``None`` uses the ``-val`` file next to the
+        dataset when it exists (train without validation otherwise)
+    :param batch_size: minibatch size
+    :param gamma: discount factor
+    :param tau: Polyak coefficient of the target networks
+    :param frame_stack: number of frames stacked along channels for image observations (reference: 3);
+        the offline buffer stacks by index and a plain image env is wrapped to stack the same way
+    :param p_aug: probability of the random-crop augmentation per batch (reference: 0.5 for pixels)
+    :param buffer_size: size of the online replay buffer (online fine-tuning)
+    :param learning_starts: online steps collected before online training starts
+    :param train_freq: online: update the model every ``train_freq`` steps
+    :param gradient_steps: online: gradient steps per update
+    :param action_noise: online: SB3 action noise added when acting
+    :param success_timing: OGBench success timing used to relabel the dataset ("post" matches the papers)
+    :param confounder: a confounder (name, e.g. "pixel-left", or object; see ``docs/datasets.md``) applied in
+        place to the offline observations; wrap the evaluation env with the same one
+        (``sb3_cfql.make_env(..., confounder=...)``)
+    :param storage_device: where the offline frames live ("cpu", or "cuda" to keep uint8 frames on the GPU)
+    :param check_finite: stop with ``NonFiniteLossError`` when a loss becomes NaN/inf (one host sync per step)
+    :param torch_compile: compile the loss computation (forward and backward) with ``torch.compile``
+        (inductor): ``True`` for the defaults (``dynamic=False``), or a dict of ``torch.compile`` keyword
+        arguments (e.g. ``dict(mode="reduce-overhead")`` on CUDA). The first update pays the compilation
+        (which needs a C++ compiler on CPU; inductor caches it on disk). The random numbers are drawn
+        outside the compiled graph, so the losses follow the eager ones to float32 rounding
+    :param precision: "fp32" (default) or "bf16": run the networks' matmuls and convolutions under
+        ``torch.autocast`` in bfloat16 (parameters, optimizer and the loss arithmetic stay float32)
+    :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...)
+    :param stats_window_size: window size for the rollout logging (online)
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param verbose: verbosity level: 0 no output, 1 info, 2 debug
+    :param seed: seed for the pseudo random generators
+    :param device: device (cpu, cuda, ...) on which the code should be run ("auto" uses CUDA when present)
+    """
+
+    policy: OfflinePolicy
+    #: entries of ``compute_losses`` that are also logged on validation data, as ``train/val_<key>``
+    val_loss_keys: ClassVar[Tuple[str, ...]] = ("critic_loss", "total_loss")
+    #: ``predict``'s flag in the reference agent's evaluation (``sb3_cfql.evaluate`` and the benchmarks use it):
+    #: False for the flow policies (fresh noise), True for the Gaussian ones (their mean)
+    eval_deterministic: ClassVar[bool] = False
+    #: give every parameter a gradient each update (zeros where no loss reaches it), as an optax optimizer over
+    #: the whole parameter tree does: Adam's moments then decay and its step count advances for all of them
+    grads_for_all_params: ClassVar[bool] = False
+
+    def __init__(
+        self,
+        policy: Union[str, Type[BasePolicy]],
+        env: Union[GymEnv, str],
+        learning_rate: Union[float, Schedule] = 3e-4,
+        dataset: Any = None,
+        val_dataset: Any = None,
+        batch_size: int = 256,
+        gamma: float = 0.99,
+        tau: float = 0.005,
+        frame_stack: Optional[int] = None,
+        p_aug: Optional[float] = None,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 0,
+        train_freq: Union[int, Tuple[int, str]] = 1,
+        gradient_steps: int = 1,
+        action_noise: Optional[ActionNoise] = None,
+        success_timing: str = "post",
+        confounder: Any = None,
+        storage_device: str = "cpu",
+        check_finite: bool = True,
+        torch_compile: Union[bool, Dict[str, Any]] = False,
+        precision: str = "fp32",
+        policy_kwargs: Optional[Dict[str, Any]] = None,
+        stats_window_size: int = 100,
+        tensorboard_log: Optional[str] = None,
+        verbose: int = 0,
+        seed: Optional[int] = None,
+        device: Union[th.device, str] = "auto",
+    ):
+        self._check_base_arguments(
+            learning_rate=learning_rate,
+            batch_size=batch_size,
+            gamma=gamma,
+            tau=tau,
+            frame_stack=frame_stack,
+            p_aug=p_aug,
+            buffer_size=buffer_size,
+            learning_starts=learning_starts,
+            gradient_steps=gradient_steps,
+            success_timing=success_timing,
+            check_finite=check_finite,
+            torch_compile=torch_compile,
+            precision=precision,
+            policy_kwargs=policy_kwargs,
+        )
+        self._check_action_space(env)
+        self.task_name = _env_task_name(env)
+        env = _maybe_wrap_frame_stack(env, policy, frame_stack)
+        super().__init__(
+            policy,
+            env,
+            learning_rate,
+            buffer_size=buffer_size,
+            learning_starts=learning_starts,
+            batch_size=batch_size,
+            tau=tau,
+            gamma=gamma,
+            train_freq=train_freq,
+            gradient_steps=gradient_steps,
+            action_noise=action_noise,
+            policy_kwargs=policy_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device=device,
+            seed=seed,
+            sde_support=False,
+            supported_action_spaces=(spaces.Box,),
+            support_multi_env=True,
+        )
+        self.dataset = dataset
+        self.val_dataset = val_dataset
+        self.success_timing = success_timing
+        self.confounder = confounder
+        self.storage_device = storage_device
+        self.check_finite = check_finite
+        self.torch_compile = torch_compile
+        self.precision = precision
+        self._compiled_losses: Optional[Callable[..., Dict[str, th.Tensor]]] = None
+        # (``load`` builds the object without an env; the saved values then replace these.)
+        space = getattr(self, "observation_space", None)
+        image_obs = space is not None and _has_image_obs(space)
+        self.frame_stack = int(frame_stack if frame_stack is not None else (3 if image_obs else 1))
+        self.p_aug = float(p_aug if p_aug is not None else (0.5 if image_obs else 0.0))
+        self.offline_steps = 0  # gradient steps taken on offline data (drives the schedules)
+        self.offline_buffer = None
+        self.val_buffer = None
+        self.online_objective: Optional[str] = None  # None while offline; see OnlineMixin
+        self._log_sums: Dict[str, th.Tensor] = {}
+        self._log_counts: Dict[str, int] = {}
+        self._log_count = 0
+
+    @classmethod
+    def base_arguments(cls, arguments: Dict[str, Any]) -> Dict[str, Any]:
+        """The entries of ``arguments`` (a subclass constructor's ``locals()``) that this base's constructor
+        takes, so that a subclass lists every argument in its own signature and passes the common ones on with
+        ``super().__init__(**self.base_arguments(locals()))``."""
+        names = [name for name in inspect.signature(OfflineAlgorithm.__init__).parameters if name != "self"]
+        return {name: arguments[name] for name in names if name in arguments}
+
+    # ------------------------------------------------------------------------------- argument checks
+    @property
+    def algorithm_name(self) -> str:
+        return type(self).__name__
+
+    def _check_base_arguments(self, **args: Any) -> None:
+        algo = self.algorithm_name
+        check_learning_rate(algo, args["learning_rate"])
+        check_number(algo, "batch_size", args["batch_size"], low=1, integer=True)
+        check_number(algo, "gamma", args["gamma"], low=0.0, high=1.0)
+        check_number(algo, "tau", args["tau"], low=0.0, high=1.0)
+        check_number(algo, "frame_stack", args["frame_stack"], low=1, integer=True, allow_none=True)
+        check_number(algo, "p_aug", args["p_aug"], low=0.0, high=1.0, allow_none=True)
+        check_number(algo, "buffer_size", args["buffer_size"], low=1, integer=True)
+        check_number(algo, "learning_starts", args["learning_starts"], low=0, integer=True)
+        check_number(algo, "gradient_steps", args["gradient_steps"], low=-1, integer=True)
+        check_choice(algo, "success_timing", args["success_timing"], SUCCESS_TIMINGS)
+        check_type(algo, "check_finite", args["check_finite"], bool, "True or False")
+        check(
+            algo,
+            "torch_compile",
+            args["torch_compile"],
+            lambda v: isinstance(v, (bool, dict)),
+            "a bool or a dict of torch.compile arguments",
+        )
+        check_choice(algo, "precision", args["precision"], PRECISIONS)
+        check(algo, "policy_kwargs", args["policy_kwargs"], lambda v: v is None or isinstance(v, dict), "a dict or None")
+
+    def _check_action_space(self, env: Any) -> None:
+        space = getattr(env, "action_space", None)
+        if space is not None and not isinstance(space, spaces.Box):
+            raise HyperparameterError(
+                f"{self.algorithm_name} needs a continuous (Box) action space; the env has {space}"
+            )
+
+    # ------------------------------------------------------------------------------------- set-up
+    def _policy_build_kwargs(self) -> Dict[str, Any]:
+        """Arguments of the policy that come from the algorithm's own arguments (e.g. the ensemble size)."""
+        return {}
+
+    def _setup_model(self) -> None:
+        self._setup_lr_schedule()
+        self.set_random_seed(self.seed)
+        # A private copy: the caller's dict must not learn our keys.
+        self.policy_kwargs = dict(self.policy_kwargs, **self._policy_build_kwargs())
+        self.policy = self.policy_class(self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs)
+        self.policy = self.policy.to(self.device)
+        self._convert_train_freq()
+        # The online replay buffer is created when going online, never for offline training.
+        self.replay_buffer = None
+
+    def _excluded_save_params(self) -> List[str]:
+        return super()._excluded_save_params() + [
+            "dataset",
+            "val_dataset",
+            "offline_buffer",
+            "val_buffer",
+            "_log_sums",
+            "_log_counts",
+            "_compiled_losses",
+        ]
+
+    def _get_torch_save_params(self) -> Tuple[List[str], List[str]]:
+        # The optimizer state (Adam moments) is saved too, so a loaded model trains on exactly.
+        return ["policy", "policy.optimizer"], []
+
+    def set_dataset(self, dataset: Any, val_dataset: Any = None) -> None:
+        """Use this offline data for the next ``learn`` (e.g. after ``load``, which keeps no data)."""
+        self.dataset, self.val_dataset = dataset, val_dataset
+        self.offline_buffer = self.val_buffer = None
+
+    def _setup_offline_data(self) -> None:
+        if self.offline_buffer is not None:
+            return
+        from sb3_cfql.data.resolve import make_offline_buffers
+
+        self.offline_buffer, self.val_buffer = make_offline_buffers(
+            self.dataset,
+            self.val_dataset,
+            task_name=self.task_name,
+            observation_space=self.observation_space,
+            action_space=self.action_space,
+            device=self.device,
+            frame_stack=self.frame_stack,
+            success_timing=self.success_timing,
+            storage_device=self.storage_device,
+            confounder=self.confounder,
+            verbose=self.verbose,
+        )
+
+    # ---------------------------------------------------------------------- what a subclass defines
+    def compute_losses(self, batch: ReplayBufferSamples, noises: Optional[Dict[str, th.Tensor]] = None, **inputs: Any) -> Dict[str, th.Tensor]:
+        """Every loss of one update from the current (pre-update) parameters, with ``"total_loss"``."""
+        raise NotImplementedError
+
+    def draw_noises(self, actions: th.Tensor) -> Dict[str, th.Tensor]:
+        """The random numbers of one update (drawn outside a compiled graph, in a fixed order)."""
+        return {}
+
+    def step_inputs(self) -> Dict[str, Any]:
+        """Per-step arguments of ``compute_losses`` (floats are passed as tensors when compiled, so that a
+        value on a schedule does not recompile; bools select a graph)."""
+        return {}
+
+    def targets_to_update(self) -> Sequence[Tuple[th.nn.Module, th.nn.Module]]:
+        """``(online, target)`` module pairs Polyak-averaged this step (default: every target of the policy,
+        named ``<name>_target`` for the network ``<name>``)."""
+        policy = self.policy
+        return [(getattr(policy, name[: -len("_target")]), getattr(policy, name)) for name in policy.target_names]
+
+    def discount(self, batch: ReplayBufferSamples) -> Union[float, th.Tensor]:
+        """The discount of each transition: SB3's ``batch.discounts`` (``(B,)``, e.g. n-step returns) when the
+        buffer provides them, ``gamma`` otherwise."""
+        discounts = getattr(batch, "discounts", None)
+        if discounts is None:
+            return self.gamma
+        return discounts.reshape(-1).to(batch.rewards.dtype)
+
+    def sample_offline_batch(self, batch_size: int) -> Tuple[ReplayBufferSamples, Dict[str, Any]]:
+        """An offline minibatch and the extra arguments of ``compute_losses`` that come with it."""
+        return self.offline_buffer.sample(batch_size), {}
+
+    def _on_learn_start(self, total_timesteps: int) -> None:
+        """Called by the offline ``learn`` once the step counters are set (e.g. to fix a schedule's length)."""
+
+    # -------------------------------------------------------------------------------------- update
+    def _augment(self, batch: ReplayBufferSamples) -> ReplayBufferSamples:
+        if self.p_aug <= 0.0 or not _has_image_obs(self.observation_space):
+            return batch
+        from sb3_cfql.common.augment import maybe_augment
+
+        obs, next_obs = maybe_augment(batch.observations, batch.next_observations, p_aug=self.p_aug)
+        return batch._replace(observations=obs, next_observations=next_obs)
+
+    def _update(self, batch: ReplayBufferSamples, **extras: Any) -> Dict[str, th.Tensor]:
+        """One joint step: all losses from the pre-update parameters, Polyak with the pre-update networks,
+        then one optimizer step (``docs/algorithms.md``, "One update")."""
+        batch = self._augment(batch)
+        inputs = self.step_inputs()
+        losses = self._losses(batch, inputs, **extras)
+        total = losses["total_loss"]
+        if self.check_finite and not bool(th.isfinite(total)):
+            bad = [k for k, v in losses.items() if not bool(th.isfinite(v).all())]
+            raise NonFiniteLossError(
+                f"non-finite loss at step {self.num_timesteps + 1} (update {self._n_updates + 1}): "
+                f"{', '.join(bad)} = {', '.join(f'{float(losses[k].detach()):.4g}' for k in bad)}. "
+                "Training stopped before the optimizer step; the parameters and saved checkpoints are unchanged."
+            )
+        optimizer = self.policy.optimizer
+        optimizer.zero_grad(set_to_none=True)
+        total.backward()
+        if self.grads_for_all_params:
+            for group in optimizer.param_groups:
+                for param in group["params"]:
+                    if param.grad is None:
+                        param.grad = th.zeros_like(param)
+        # Target update with the networks as they were before this step (a one-step lag, as the reference).
+        for online, target in self.targets_to_update():
+            polyak_update(online.parameters(), target.parameters(), self.tau)
+        optimizer.step()
+        for key, value in inputs.items():
+            if isinstance(value, float):
+                losses[key] = th.tensor(value)
+        return losses
+
+    def _losses(self, batch: ReplayBufferSamples, inputs: Optional[Dict[str, Any]] = None, **extras: Any) -> Dict[str, th.Tensor]:
+        """``compute_losses`` through the configured precision and compilation (training and validation)."""
+        if inputs is None:
+            inputs = self.step_inputs()
+        fn = self.compute_losses
+        if self.torch_compile:
+            if self._compiled_losses is None:
+                options: Dict[str, Any] = dict(dynamic=False)
+                if isinstance(self.torch_compile, dict):
+                    options.update(self.torch_compile)
+                self._compiled_losses = th.compile(_own_code_copy(self.compute_losses), **options)
+            fn = self._compiled_losses
+            # Tensors, not Python floats: a coefficient on a schedule must not trigger a recompilation per step.
+            inputs = {
+                k: th.tensor(v, dtype=th.float32, device=self.device) if isinstance(v, float) else v for k, v in inputs.items()
+            }
+            if self.device.type == "cuda":
+                # Under CUDA graphs (mode="reduce-overhead") each update is a new step whose replay may reuse
+                # the previous outputs' memory; they are consumed (backward, logs) before the next update.
+                th.compiler.cudagraph_mark_step_begin()
+        # Drawn outside the (possibly compiled) graph, in eager order, so both modes see the same numbers.
+        noises = self.draw_noises(batch.actions)
+        if self.precision == "bf16":
+            with th.autocast(device_type=self.device.type, dtype=th.bfloat16):
+                return fn(batch, noises=noises, **inputs, **extras)
+        return fn(batch, noises=noises, **inputs, **extras)
+
+    def validation_losses(self, batch_size: Optional[int] = None) -> Dict[str, float]:
+        """The ``val_loss_keys`` losses on one validation minibatch (no gradient, evaluation mode).
+
+        :param batch_size: minibatch size (default: ``batch_size``)
+        :return: key -> value (empty without validation data)
+        """
+        if self.val_buffer is None:
+            return {}
+        self.policy.set_training_mode(False)
+        try:
+            with th.no_grad():
+                losses = self._losses(self.val_buffer.sample(batch_size or self.batch_size))
+        finally:
+            self.policy.set_training_mode(True)
+        return {key: float(losses[key]) for key in self.val_loss_keys if key in losses}
+
+    def _accumulate_logs(self, losses: Dict[str, th.Tensor]) -> None:
+        """Running sums of the logged values, each with its own count (a term computed only on some updates,
+        e.g. a delayed actor's, is averaged over the updates that computed it)."""
+        for key, value in losses.items():
+            value = value.detach()
+            if key in self._log_sums:
+                self._log_sums[key] = self._log_sums[key] + value
+                self._log_counts[key] += 1
+            else:
+                self._log_sums[key] = value.clone()
+                self._log_counts[key] = 1
+        self._log_count += 1
+
+    def _record_logs(self) -> None:
+        if self._log_count == 0:
+            return
+        for key, value in self._log_sums.items():
+            self.logger.record(f"train/{key}", float(value) / self._log_counts[key])
+        self._log_sums, self._log_counts, self._log_count = {}, {}, 0
+        self.logger.record("train/n_updates", self._n_updates)
+        for key, value in self.validation_losses().items():
+            self.logger.record(f"train/val_{key}", value)
+
+    def train(self, gradient_steps: int, batch_size: int = 256) -> None:
+        """``gradient_steps`` updates on offline minibatches (online: see ``OnlineMixin.train_online``)."""
+        if self.online_objective is not None:
+            return self.train_online(gradient_steps, batch_size)
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        for _ in range(gradient_steps):
+            batch, extras = self.sample_offline_batch(batch_size)
+            losses = self._update(batch, **extras)
+            self.offline_steps += 1
+            self._n_updates += 1
+            self._accumulate_logs(losses)
+
+    # -------------------------------------------------------------------------------------- learn
+    def learn(
+        self: SelfOfflineAlgorithm,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 1000,
+        tb_log_name: Optional[str] = None,
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfOfflineAlgorithm:
+        """Train offline: one gradient step per timestep, no environment interaction.
+
+        :param total_timesteps: number of gradient steps (offline updates)
+        :param callback: SB3 callback(s), called after every step (EvalCallback, CheckpointCallback, ...)
+        :param log_interval: dump the logs (means over the interval, validation losses) every this many steps
+        :param tb_log_name: name of the run for tensorboard (default: the algorithm's name)
+        :param reset_num_timesteps: whether to reset the step counter (``False`` continues a run, with the
+            schedules where they were)
+        :param progress_bar: display a progress bar (tqdm and rich)
+        """
+        check_number(self.algorithm_name, "total_timesteps", total_timesteps, low=0, integer=True)
+        self._setup_offline_data()
+        total_timesteps, callback = self._setup_learn(
+            total_timesteps, callback, reset_num_timesteps, tb_log_name or self.algorithm_name, progress_bar
+        )
+        if reset_num_timesteps:
+            self.offline_steps = 0
+        self._on_learn_start(total_timesteps)
+        callback.on_training_start(locals(), globals())
+        self._log_sums, self._log_counts, self._log_count = {}, {}, 0
+        while self.num_timesteps < total_timesteps:
+            self.train(gradient_steps=1, batch_size=self.batch_size)
+            self.num_timesteps += 1
+            self._update_current_progress_remaining(self.num_timesteps, self._total_timesteps)
+            callback.update_locals(locals())
+            if not callback.on_step():
+                break
+            if log_interval > 0 and self.num_timesteps % log_interval == 0:
+                self._dump_offline_logs()
+        if self._log_count:
+            self._dump_offline_logs()
+        callback.on_training_end()
+        return self
+
+    def _dump_offline_logs(self) -> None:
+        self._record_logs()
+        elapsed = max(time.time_ns() - self.start_time, 1) / 1e9
+        self.logger.record("time/updates_per_s", int((self.num_timesteps - self._num_timesteps_at_start) / elapsed))
+        self.logger.record("time/time_elapsed", int(elapsed), exclude="tensorboard")
+        self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
+        self.logger.dump(step=self.num_timesteps)
+
+    # ------------------------------------------------------------------------------- save / load
+    def save(
+        self,
+        path: Union[str, pathlib.Path, io.BufferedIOBase],
+        exclude: Optional[Iterable[str]] = None,
+        include: Optional[Iterable[str]] = None,
+    ) -> None:
+        """SB3's zip format, written atomically (a crash mid-save leaves the previous file intact, and the next
+        save removes what a crashed one left behind), with a manifest of each member's sha256 and the
+        algorithm's name that ``load`` checks."""
+        if isinstance(path, (str, pathlib.Path)):
+            from sb3_cfql.common.save_util import atomic_model_zip
+
+            with atomic_model_zip(path, type(self).__name__) as tmp:
+                super().save(tmp, exclude=exclude, include=include)
+        else:
+            super().save(path, exclude=exclude, include=include)
+
+    @classmethod
+    def load(  # type: ignore[override]
+        cls: Type[SelfOfflineAlgorithm],
+        path: Union[str, pathlib.Path, io.BufferedIOBase],
+        env: Optional[GymEnv] = None,
+        device: Union[th.device, str] = "auto",
+        custom_objects: Optional[Dict[str, Any]] = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs: Any,
+    ) -> SelfOfflineAlgorithm:
+        """SB3's ``load``, after checking the file: not a zip, truncated, a member whose bytes changed, or a model
+        saved by another algorithm raise ``SavedFileError`` naming the file and the member. Files saved before the
+        checksums existed load unchecked."""
+        from sb3_cfql.common.save_util import existing_path, verify_model_zip
+
+        source: Any = existing_path(path, "zip", "saved model") if isinstance(path, (str, pathlib.Path)) else path
+        verify_model_zip(source, cls.__name__)
+        if hasattr(source, "seek"):
+            source.seek(0)
+        return super().load(  # type: ignore[return-value]
+            source,
+            env=env,
+            device=device,
+            custom_objects=custom_objects,
+            print_system_info=print_system_info,
+            force_reset=force_reset,
+            **kwargs,
+        )
+
+
+def _has_image_obs(space: spaces.Space) -> bool:
+    if isinstance(space, spaces.Dict):
+        return any(is_image_space(s, check_channels=False) for s in space.spaces.values())
+    return is_image_space(space, check_channels=False)
+
+
+def _env_task_name(env: Any) -> Optional[str]:
+    """The registered id of an env (or the env string), used to find its OGBench dataset and defaults."""
+    if isinstance(env, str):
+        return env
+    try:
+        from stable_baselines3.common.vec_env import VecEnv
+
+        if isinstance(env, VecEnv):
+            specs = env.get_attr("spec")
+            return specs[0].id if specs and specs[0] is not None else None
+        spec = getattr(env, "spec", None) or getattr(getattr(env, "unwrapped", None), "spec", None)
+        return getattr(spec, "id", None)
+    except Exception:  # pragma: no cover - exotic envs
+        return None
+
+
+def _maybe_wrap_frame_stack(env: Any, policy: Any, frame_stack: Optional[int]) -> Any:
+    """Wrap a single env with raw RGB frames (H, W, 3), or a ``Dict`` env with such image keys, so that acting
+    sees the same frame stacks as training (an env already stacked, e.g. by ``sb3_cfql.make_env``, is left alone)."""
+    import gymnasium as gym
+
+    if isinstance(env, str) or not isinstance(env, gym.Env):
+        return env
+    k = 3 if frame_stack is None else int(frame_stack)
+    if k <= 1:
+        return env
+    from sb3_cfql.common.wrappers import FrameStackChannels
+
+    space = env.observation_space
+    if isinstance(space, spaces.Dict):
+        raw_keys = [key for key, subspace in space.spaces.items() if _is_raw_rgb(subspace)]
+        return FrameStackChannels(env, k, keys=raw_keys) if raw_keys else env
+    return FrameStackChannels(env, k) if _is_raw_rgb(space) else env
+
+
+def _is_raw_rgb(space: spaces.Space) -> bool:
+    """A single channel-last RGB frame ``(H, W, 3)`` (not yet stacked)."""
+    return isinstance(space, spaces.Box) and len(space.shape) == 3 and space.shape[-1] == 3 and is_image_space(space)
