@@ -11,9 +11,13 @@ from typing import Dict, Type
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from sb3_cfql.cfql.cfql import CFQL, FQL
+from sb3_cfql.iql.iql import IQL
+from sb3_cfql.rebrac.rebrac import ReBRAC
 
-#: name -> algorithm class, in the order of the paper's tables.
+#: name -> algorithm class, in the order of the paper's tables (IQL, ReBRAC, FBRAC, IQN, IFQL, FQL, CFQL).
 ALGOS: Dict[str, Type[OffPolicyAlgorithm]] = {
+    "iql": IQL,
+    "rebrac": ReBRAC,
     "fql": FQL,
     "cfql": CFQL,
 }

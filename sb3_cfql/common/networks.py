@@ -160,3 +160,54 @@ class EnsembleMLP(nn.Module):
             if isinstance(norm, EnsembleLayerNorm):
                 x = norm(x, detach_params)
         return self.out(x, detach_params)
+
+
+class GaussianHead(nn.Module):
+    """The reference agents' Gaussian actor head: hidden layers that are all activated (GELU, optional
+    LayerNorm), then a linear mean layer whose initial weights are scaled down (``final_init_scale``, the
+    reference's variance scale 0.01: Xavier-uniform bounds times ``sqrt(0.01)``).
+
+    ``forward`` returns the mean; the log standard deviation is 0 (``const_std``, the reference's default) or a
+    learned state-independent vector ``log_std`` clipped to ``[-5, 2]``.
+
+    :param in_dim: input width
+    :param hidden_dims: hidden widths
+    :param action_dim: action dimension
+    :param layer_norm: LayerNorm after each hidden activation (reference actors: False)
+    :param const_std: fixed standard deviation 1 (else a learned ``log_std`` parameter)
+    :param final_init_scale: variance scale of the mean layer's initial weights
+    """
+
+    LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
+
+    def __init__(
+        self,
+        in_dim: int,
+        hidden_dims: Sequence[int],
+        action_dim: int,
+        layer_norm: bool = False,
+        const_std: bool = True,
+        final_init_scale: float = 1e-2,
+    ):
+        super().__init__()
+        self.mlp = MLP(in_dim, hidden_dims, action_dim, layer_norm=layer_norm)
+        last = self.mlp.net[-1]
+        with th.no_grad():
+            last.weight.mul_(math.sqrt(final_init_scale))
+        self.const_std = const_std
+        self.log_std = None if const_std else nn.Parameter(th.zeros(action_dim))
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        return self.mlp(x)
+
+    def log_std_like(self, mean: th.Tensor) -> th.Tensor:
+        """The (clipped) log standard deviation, broadcast to ``mean``'s shape."""
+        if self.log_std is None:
+            return th.zeros_like(mean)
+        return self.log_std.clamp(self.LOG_STD_MIN, self.LOG_STD_MAX).expand_as(mean)
+
+
+def gaussian_log_prob(actions: th.Tensor, mean: th.Tensor, log_std: th.Tensor) -> th.Tensor:
+    """Log density of a diagonal Gaussian, summed over the action dimensions: ``(B,)``."""
+    z = (actions - mean) * th.exp(-log_std)
+    return (-0.5 * z * z - log_std - 0.5 * math.log(2.0 * math.pi)).sum(dim=-1)

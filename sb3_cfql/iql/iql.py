@@ -1,0 +1,214 @@
+"""Implicit Q-Learning (IQL; Kostrikov et al., 2022) on the package's offline base, as the paper's baseline.
+
+Each loss is a named method that reads against ``docs/algorithms.md`` (IQL). As in the reference agent,
+every loss of an update comes from the same pre-update parameters and one Adam step updates all networks;
+the target critic is Polyak-averaged with the pre-update critic.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, Dict, Optional, Tuple, Type, Union
+
+import torch as th
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, ReplayBufferSamples, Schedule
+
+from sb3_cfql.cfql.cfql import family_default
+from sb3_cfql.common.networks import gaussian_log_prob
+from sb3_cfql.common.offline_algorithm import OfflineAlgorithm
+from sb3_cfql.common.validation import check, check_choice, check_number
+from sb3_cfql.iql.policies import CnnPolicy, IQLPolicy, MlpPolicy, MultiInputPolicy
+
+# AWR temperature alpha by task family: the reference command lines of the visual tasks (the FQL README for
+# visual cube-single, the Value Flows README for the others); state tasks take the same values by family.
+PIXEL_ALPHA = {"cube-single": 1.0, "cube-double": 0.3, "scene": 10.0, "puzzle-3x3": 10.0}
+STATE_ALPHA = dict(PIXEL_ALPHA)
+FALLBACK_ALPHA = 10.0  # the reference agent's default
+
+#: Largest AWR weight ``exp(alpha * advantage)`` (the reference clips at 100).
+MAX_AWR_WEIGHT = 100.0
+
+
+def _number_or_auto(value: Any) -> bool:
+    return value == "auto" or (isinstance(value, (int, float)) and not isinstance(value, bool) and float(value) >= 0)
+
+
+class IQL(OfflineAlgorithm):
+    """
+    Implicit Q-Learning (Kostrikov, Nair & Levine, 2022), as the reference agent the CFQL paper compares with.
+
+    ``learn`` trains offline from a dataset (one gradient step per timestep). The value ``V`` regresses on
+    an upper expectile of the target critic, the critic on ``r + gamma * m * V(s')``, and the Gaussian actor
+    by advantage-weighted regression (or DDPG+BC). It acts with the Gaussian mean (``deterministic=True``, the
+    reference's evaluation); a stochastic ``predict`` samples the Gaussian (exploration online).
+
+    :param policy: the policy model ("MlpPolicy", "CnnPolicy", "MultiInputPolicy" or a class)
+    :param env: the environment (used for its spaces, to find the matching OGBench dataset, and online)
+    :param dataset: offline data (see :class:`~sb3_cfql.common.offline_algorithm.OfflineAlgorithm`)
+    :param val_dataset: validation data (default: the ``-val`` file next to the dataset when it exists)
+    :param alpha: AWR temperature (or DDPG+BC's BC weight); "auto" takes the reference value for the OGBench
+        task family (1 for cube-single, 0.3 for cube-double, 10 for scene and puzzle-3x3), 10 otherwise
+    :param expectile: the expectile ``tau`` of the value loss (reference: 0.9)
+    :param actor_loss: "awr" (reference default) or "ddpgbc"
+    :param n_critics: size K of the critic ensemble (reference: 2)
+    :param learning_rate: Adam learning rate (one Adam over all networks)
+    :param batch_size: minibatch size
+    :param gamma: discount factor
+    :param tau: Polyak coefficient of the target critic
+    :param frame_stack: frames stacked for image observations (reference: 3)
+    :param p_aug: probability of the random-crop augmentation per batch (reference: 0.5 for pixels)
+    :param buffer_size: size of the online replay buffer (online fine-tuning)
+    :param learning_starts: online steps collected before online training starts
+    :param train_freq: online: update the model every ``train_freq`` steps
+    :param gradient_steps: online: gradient steps per update
+    :param action_noise: online: SB3 action noise added when acting
+    :param success_timing: OGBench success timing used to relabel the dataset ("post" matches the papers)
+    :param confounder: a confounder applied to the offline observations (``docs/datasets.md``)
+    :param storage_device: where the offline frames live ("cpu" or "cuda")
+    :param check_finite: stop with ``NonFiniteLossError`` when a loss becomes NaN/inf
+    :param torch_compile: compile the loss computation with ``torch.compile`` (``True`` or a dict of arguments)
+    :param precision: "fp32" (default) or "bf16" (autocast for the matmuls)
+    :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...)
+    :param stats_window_size: window size for the rollout logging (online)
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param verbose: verbosity level: 0 no output, 1 info, 2 debug
+    :param seed: seed for the pseudo random generators
+    :param device: device (cpu, cuda, ...) on which the code should be run ("auto" uses CUDA when present)
+    :param _init_setup_model: whether or not to build the network at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[Dict[str, Type[BasePolicy]]] = {
+        "MlpPolicy": MlpPolicy,
+        "CnnPolicy": CnnPolicy,
+        "MultiInputPolicy": MultiInputPolicy,
+    }
+    policy: IQLPolicy
+    val_loss_keys: ClassVar[Tuple[str, ...]] = ("value_loss", "critic_loss", "actor_loss", "v", "total_loss")
+    #: the reference evaluates with the Gaussian mean (temperature 0)
+    eval_deterministic: ClassVar[bool] = True
+
+    def __init__(
+        self,
+        policy: Union[str, Type[IQLPolicy]],
+        env: Union[GymEnv, str],
+        dataset: Any = None,
+        val_dataset: Any = None,
+        alpha: Union[float, str] = "auto",
+        expectile: float = 0.9,
+        actor_loss: str = "awr",
+        n_critics: int = 2,
+        learning_rate: Union[float, Schedule] = 3e-4,
+        batch_size: int = 256,
+        gamma: float = 0.99,
+        tau: float = 0.005,
+        frame_stack: Optional[int] = None,
+        p_aug: Optional[float] = None,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 0,
+        train_freq: Union[int, Tuple[int, str]] = 1,
+        gradient_steps: int = 1,
+        action_noise: Optional[ActionNoise] = None,
+        success_timing: str = "post",
+        confounder: Any = None,
+        storage_device: str = "cpu",
+        check_finite: bool = True,
+        torch_compile: Union[bool, Dict[str, Any]] = False,
+        precision: str = "fp32",
+        policy_kwargs: Optional[Dict[str, Any]] = None,
+        stats_window_size: int = 100,
+        tensorboard_log: Optional[str] = None,
+        verbose: int = 0,
+        seed: Optional[int] = None,
+        device: Union[th.device, str] = "auto",
+        _init_setup_model: bool = True,
+    ):
+        algo = type(self).__name__
+        check(algo, "alpha", alpha, _number_or_auto, "'auto' or a number >= 0")
+        check_number(algo, "expectile", expectile, low=0.0, high=1.0, low_inclusive=False, high_inclusive=False)
+        check_choice(algo, "actor_loss", actor_loss, ("awr", "ddpgbc"))
+        check_number(algo, "n_critics", n_critics, low=1, integer=True)
+        super().__init__(**self.base_arguments(locals()))
+        self.alpha = float(family_default(self.task_name, STATE_ALPHA, PIXEL_ALPHA, FALLBACK_ALPHA) if alpha == "auto" else alpha)
+        self.expectile = float(expectile)
+        self.actor_loss_type = actor_loss
+        self.n_critics = n_critics
+        if _init_setup_model:
+            self._setup_model()
+
+    def _policy_build_kwargs(self) -> Dict[str, Any]:
+        return dict(n_critics=self.n_critics)
+
+    # -------------------------------------------------------------------------------------- losses
+    @staticmethod
+    def expectile_loss(diff: th.Tensor, expectile: float) -> th.Tensor:
+        """``|tau - 1(u < 0)| * u^2`` elementwise, ``u = Q - V``."""
+        weight = th.where(diff >= 0, expectile, 1.0 - expectile)
+        return weight * diff**2
+
+    def value_loss(self, value_features: th.Tensor, batch: ReplayBufferSamples) -> Tuple[th.Tensor, th.Tensor]:
+        """Expectile regression of ``V(s)`` on ``min_k Qtarget_k(s, a)``."""
+        with th.no_grad():
+            q = self.policy.critic_target(batch.observations, batch.actions).float().min(dim=0).values
+        v = self.policy.value.forward_features(value_features).float()
+        return self.expectile_loss(q - v, self.expectile).mean(), v
+
+    def critic_loss(self, critic_features: th.Tensor, batch: ReplayBufferSamples) -> Tuple[th.Tensor, th.Tensor]:
+        """``mean_b sum_k (Q_k(s, a) - (r + gamma * m * V(s')))^2`` (no value target network); and ``Q_k(s, a)``."""
+        with th.no_grad():
+            next_v = self.policy.value(batch.next_observations).float()
+            masks = 1.0 - batch.dones.squeeze(-1)
+            target = batch.rewards.squeeze(-1) + self.discount(batch) * masks * next_v
+        qs = self.policy.critic.forward_features(critic_features, batch.actions).float()  # (K, B)
+        return ((qs - target.unsqueeze(0)) ** 2).sum(dim=0).mean(), qs
+
+    def awr_weights(self, qs: th.Tensor, v: th.Tensor) -> Tuple[th.Tensor, th.Tensor]:
+        """``min(exp(alpha * (min_k Q_k(s, a) - V(s))), 100)`` from the online critic and value (no gradient);
+        and the advantage.
+
+        :param qs: ``Q_k(s, a)`` of the dataset actions, ``(K, B)``
+        :param v: ``V(s)``, ``(B,)``
+        """
+        advantage = (qs.detach().min(dim=0).values - v.detach())
+        return th.exp(advantage * self.alpha).clamp(max=MAX_AWR_WEIGHT), advantage
+
+    def actor_loss(
+        self, actor_features: th.Tensor, critic_features: th.Tensor, batch: ReplayBufferSamples, qs: th.Tensor, v: th.Tensor
+    ) -> Dict[str, th.Tensor]:
+        """AWR: ``-mean(weight * log pi(a | s))``; DDPG+BC: ``-mean(q) / sg(mean|q|) - alpha * mean(log pi(a | s))``
+        with ``q = min_k Q_k(s, clip(mu(s)))`` through the frozen critic."""
+        mean = self.policy.actor.forward_features(actor_features).float()
+        log_prob = gaussian_log_prob(batch.actions, mean, self.policy.actor.head.log_std_like(mean))
+        out: Dict[str, th.Tensor] = {"bc_log_prob": log_prob.mean(), "mse": ((mean - batch.actions) ** 2).mean()}
+        if self.actor_loss_type == "awr":
+            weights, advantage = self.awr_weights(qs, v)
+            out["actor_loss"] = -(weights * log_prob).mean()
+            out["adv"] = advantage.mean()
+            return out
+        # The critic's parameters are detached but it stays in the graph, so dQ/da reaches the actor.
+        q_actions = mean.clamp(-1.0, 1.0)
+        q = self.policy.critic.forward_features(critic_features.detach(), q_actions, detach_params=True).float()
+        q = q.min(dim=0).values
+        q_loss = -q.mean() / q.abs().mean().detach()
+        bc_loss = -(self.alpha * log_prob).mean()
+        out.update(actor_loss=q_loss + bc_loss, q_loss=q_loss, bc_loss=bc_loss)
+        return out
+
+    def compute_losses(  # type: ignore[override]
+        self, batch: ReplayBufferSamples, noises: Optional[Dict[str, th.Tensor]] = None
+    ) -> Dict[str, th.Tensor]:
+        """Value, critic and actor losses from the current (pre-update) parameters; their sum is differentiated."""
+        policy = self.policy
+        obs = batch.observations
+        if policy.share_features_extractor:
+            value_features = critic_features = actor_features = policy.critic.encode(obs)
+        else:
+            value_features = policy.value.encode(obs)
+            critic_features = policy.critic.encode(obs)
+            actor_features = policy.actor.encode(obs)
+        value_loss, v = self.value_loss(value_features, batch)
+        critic_loss, qs = self.critic_loss(critic_features, batch)
+        losses = self.actor_loss(actor_features, critic_features, batch, qs, v)
+        losses.update(value_loss=value_loss, critic_loss=critic_loss, v=v.mean(), q=qs.mean())
+        losses["total_loss"] = value_loss + critic_loss + losses["actor_loss"]
+        return losses

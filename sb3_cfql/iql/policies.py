@@ -1,0 +1,156 @@
+"""Networks of IQL and the ``MlpPolicy`` / ``CnnPolicy`` / ``MultiInputPolicy`` aliases.
+
+As in the reference agent (``docs/algorithms.md``, IQL), each network has its own encoder:
+
+- ``value``: ``V(s)``, input ``enc(s)``, LayerNorm;
+- ``critic``: ensemble ``Q_k(s, a)``, k = 1..K (K = 2), input ``[enc(s), a]``, LayerNorm, plus
+  ``critic_target`` (a Polyak copy of the critic and its encoder);
+- ``actor``: a Gaussian policy, mean ``mu(s)`` (no LayerNorm, no tanh, mean layer initialised small) and a
+  fixed standard deviation 1. It acts with its mean (the reference evaluates at temperature 0).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, List, Optional, Type, Union
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+
+from sb3_cfql.common.networks import MLP, EnsembleMLP, GaussianHead
+from sb3_cfql.common.policies import ActingModule, CriticEnsemble, EncodedNet, OfflinePolicy, ValueNet
+from sb3_cfql.common.torch_layers import ImpalaCombinedExtractor, ImpalaEncoder
+
+
+class GaussianActorPolicy(OfflinePolicy):
+    """Shared acting code of the policies whose actor is a :class:`~sb3_cfql.common.networks.GaussianHead`
+    (``self.actor``): ``mean_actions`` is the action of ``deterministic=True``; a stochastic ``predict``
+    adds the exploration noise of :meth:`exploration_actions`."""
+
+    actor: EncodedNet
+
+    def mean_actions(self, obs: PyTorchObs) -> th.Tensor:
+        """The actor's deterministic action in [-1, 1]."""
+        return self.actor(obs).clamp(-1.0, 1.0)
+
+    def exploration_actions(self, obs: PyTorchObs) -> th.Tensor:
+        """A sample ``N(mu(s), std^2)``, clipped to [-1, 1] (online exploration)."""
+        mean = self.actor(obs)
+        std = th.exp(self.actor.head.log_std_like(mean))
+        return (mean + std * th.randn_like(mean)).clamp(-1.0, 1.0)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        return self.mean_actions(observation) if deterministic else self.exploration_actions(observation)
+
+    def acting_module(self) -> ActingModule:
+        """``obs -> clip(mu(s), -1, 1)``, the deterministic action (for export)."""
+        return ActingModule(self.mean_actions, {"actor": self.actor}, takes_noise=False, action_dim=self.action_dim)
+
+
+class IQLPolicy(GaussianActorPolicy):
+    """Policy (all networks) of IQL.
+
+    :param observation_space: observation space
+    :param action_space: action space (Box)
+    :param lr_schedule: learning-rate schedule (one Adam over all parameters)
+    :param net_arch: hidden widths, one list for every network or a dict with keys among ``value``,
+        ``critic``, ``actor`` (default 4 x 512 for each, as the reference)
+    :param n_critics: ensemble size K of the critic (reference: 2)
+    :param layer_norm: LayerNorm in the value and critic networks (reference: True)
+    :param actor_layer_norm: LayerNorm in the actor (reference: False)
+    :param const_std: the actor's standard deviation is fixed to 1 (reference: True); else a learned vector
+    :param features_extractor_class: encoder class; one instance per network (and a Polyak copy for the
+        target critic) unless ``share_features_extractor``
+    :param features_extractor_kwargs: its keyword arguments
+    :param share_features_extractor: one encoder for all networks (the reference never does it)
+    :param normalize_images: divide images by 255 before an encoder that does not do it itself
+    :param optimizer_class: optimizer (reference: Adam)
+    :param optimizer_kwargs: its keyword arguments
+    """
+
+    net_names = ("value", "critic", "actor")
+    target_names = ("critic_target",)
+    algorithm_name = "IQL"
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        net_arch: Optional[Union[List[int], Dict[str, List[int]]]] = None,
+        n_critics: int = 2,
+        layer_norm: bool = True,
+        actor_layer_norm: bool = False,
+        const_std: bool = True,
+        features_extractor_class: Type[BaseFeaturesExtractor] = FlattenExtractor,
+        features_extractor_kwargs: Optional[Dict[str, Any]] = None,
+        share_features_extractor: bool = False,
+        normalize_images: bool = True,
+        optimizer_class: Type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_kwargs: Optional[Dict[str, Any]] = None,
+    ):
+        self.n_critics = n_critics
+        self.layer_norm = layer_norm
+        self.actor_layer_norm = actor_layer_norm
+        self.const_std = const_std
+        super().__init__(
+            observation_space,
+            action_space,
+            lr_schedule,
+            net_arch=net_arch,
+            features_extractor_class=features_extractor_class,
+            features_extractor_kwargs=features_extractor_kwargs,
+            share_features_extractor=share_features_extractor,
+            normalize_images=normalize_images,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+        )
+        act, obs_space, scale, arch = self.action_dim, self.observation_space, self.normalize_images, self.arch
+        enc = self.make_encoder()
+        self.value = ValueNet(enc, MLP(enc.features_dim, arch["value"], 1, layer_norm=layer_norm), obs_space, scale)
+        enc = self.make_encoder()
+        self.critic = CriticEnsemble(
+            enc, EnsembleMLP(n_critics, enc.features_dim + act, arch["critic"], 1, layer_norm=layer_norm), obs_space, scale
+        )
+        enc = self.make_encoder()
+        self.actor = EncodedNet(
+            enc,
+            GaussianHead(enc.features_dim, arch["actor"], act, layer_norm=actor_layer_norm, const_std=const_std),
+            obs_space,
+            scale,
+        )
+        self.critic_target = self.make_target(self.critic)
+        self.make_optimizer(lr_schedule)
+
+    def _get_constructor_parameters(self) -> Dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            n_critics=self.n_critics,
+            layer_norm=self.layer_norm,
+            actor_layer_norm=self.actor_layer_norm,
+            const_std=self.const_std,
+        )
+        return data
+
+
+MlpPolicy = IQLPolicy
+
+
+class CnnPolicy(IQLPolicy):
+    """IQL policy for image observations: one IMPALA-small encoder per network, as the reference
+    (uint8 channel-first frame stacks; ``features_extractor_kwargs=dict(features_dim=...)`` sizes the dense
+    layer, 512 by default). Takes the arguments of :class:`IQLPolicy`."""
+
+    def __init__(self, observation_space: spaces.Space, action_space: spaces.Box, lr_schedule: Schedule, **kwargs: Any):
+        kwargs.setdefault("features_extractor_class", ImpalaEncoder)
+        super().__init__(observation_space, action_space, lr_schedule, **kwargs)
+
+
+class MultiInputPolicy(IQLPolicy):
+    """IQL policy for ``Dict`` observations: an IMPALA encoder per image key, vector keys flattened, per network.
+    Takes the arguments of :class:`IQLPolicy`."""
+
+    def __init__(self, observation_space: spaces.Space, action_space: spaces.Box, lr_schedule: Schedule, **kwargs: Any):
+        kwargs.setdefault("features_extractor_class", ImpalaCombinedExtractor)
+        super().__init__(observation_space, action_space, lr_schedule, **kwargs)

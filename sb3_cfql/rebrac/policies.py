@@ -1,0 +1,144 @@
+"""Networks of ReBRAC and the ``MlpPolicy`` / ``CnnPolicy`` / ``MultiInputPolicy`` aliases.
+
+As in the reference agent (``docs/algorithms.md``, ReBRAC), each network has its own encoder:
+
+- ``critic``: ensemble ``Q_k(s, a)``, k = 1..K (K = 2), input ``[enc(s), a]``, LayerNorm, plus
+  ``critic_target``;
+- ``actor``: a deterministic policy ``tanh(mu(s))`` (the mode of the reference's tanh-Gaussian; no
+  LayerNorm, mean layer initialised small), plus ``actor_target``, its Polyak copy used in the TD target.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, List, Optional, Type, Union
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+
+from sb3_cfql.common.networks import EnsembleMLP, GaussianHead
+from sb3_cfql.common.policies import ActingModule, CriticEnsemble, EncodedNet, OfflinePolicy
+from sb3_cfql.common.torch_layers import ImpalaCombinedExtractor, ImpalaEncoder
+
+
+class ReBRACPolicy(OfflinePolicy):
+    """Policy (all networks) of ReBRAC.
+
+    :param observation_space: observation space
+    :param action_space: action space (Box)
+    :param lr_schedule: learning-rate schedule (one Adam over all parameters)
+    :param net_arch: hidden widths, one list for every network or a dict with keys among ``critic``, ``actor``
+        (default 4 x 512 for each, as the reference)
+    :param n_critics: ensemble size K of the critic (reference: 2)
+    :param layer_norm: LayerNorm in the critic (reference: True)
+    :param actor_layer_norm: LayerNorm in the actor (reference: False)
+    :param actor_noise: standard deviation of the exploration noise of a stochastic ``predict`` (reference: 0.2)
+    :param actor_noise_clip: its clipping threshold (reference: 0.5)
+    :param features_extractor_class: encoder class; one instance per network (and a Polyak copy for each
+        target) unless ``share_features_extractor``
+    :param features_extractor_kwargs: its keyword arguments
+    :param share_features_extractor: one encoder for all networks (the reference never does it)
+    :param normalize_images: divide images by 255 before an encoder that does not do it itself
+    :param optimizer_class: optimizer (reference: Adam)
+    :param optimizer_kwargs: its keyword arguments
+    """
+
+    net_names = ("critic", "actor")
+    target_names = ("critic_target", "actor_target")
+    algorithm_name = "ReBRAC"
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        net_arch: Optional[Union[List[int], Dict[str, List[int]]]] = None,
+        n_critics: int = 2,
+        layer_norm: bool = True,
+        actor_layer_norm: bool = False,
+        actor_noise: float = 0.2,
+        actor_noise_clip: float = 0.5,
+        features_extractor_class: Type[BaseFeaturesExtractor] = FlattenExtractor,
+        features_extractor_kwargs: Optional[Dict[str, Any]] = None,
+        share_features_extractor: bool = False,
+        normalize_images: bool = True,
+        optimizer_class: Type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_kwargs: Optional[Dict[str, Any]] = None,
+    ):
+        self.n_critics = n_critics
+        self.layer_norm = layer_norm
+        self.actor_layer_norm = actor_layer_norm
+        self.actor_noise = actor_noise
+        self.actor_noise_clip = actor_noise_clip
+        super().__init__(
+            observation_space,
+            action_space,
+            lr_schedule,
+            net_arch=net_arch,
+            features_extractor_class=features_extractor_class,
+            features_extractor_kwargs=features_extractor_kwargs,
+            share_features_extractor=share_features_extractor,
+            normalize_images=normalize_images,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+        )
+        act, obs_space, scale, arch = self.action_dim, self.observation_space, self.normalize_images, self.arch
+        enc = self.make_encoder()
+        self.critic = CriticEnsemble(
+            enc, EnsembleMLP(n_critics, enc.features_dim + act, arch["critic"], 1, layer_norm=layer_norm), obs_space, scale
+        )
+        enc = self.make_encoder()
+        self.actor = EncodedNet(enc, GaussianHead(enc.features_dim, arch["actor"], act, layer_norm=actor_layer_norm), obs_space, scale)
+        self.critic_target = self.make_target(self.critic)
+        self.actor_target = self.make_target(self.actor)
+        self.make_optimizer(lr_schedule)
+
+    def _get_constructor_parameters(self) -> Dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            n_critics=self.n_critics,
+            layer_norm=self.layer_norm,
+            actor_layer_norm=self.actor_layer_norm,
+            actor_noise=self.actor_noise,
+            actor_noise_clip=self.actor_noise_clip,
+        )
+        return data
+
+    def mode_actions(self, obs: PyTorchObs) -> th.Tensor:
+        """``tanh(mu(s))``: the action ReBRAC takes (and the one its actor loss differentiates)."""
+        return th.tanh(self.actor(obs))
+
+    def exploration_actions(self, obs: PyTorchObs) -> th.Tensor:
+        """``clip(tanh(mu(s)) + clip(N(0, noise^2), +-noise_clip), -1, 1)`` (the reference's temperature 1)."""
+        actions = self.mode_actions(obs)
+        noise = (th.randn_like(actions) * self.actor_noise).clamp(-self.actor_noise_clip, self.actor_noise_clip)
+        return (actions + noise).clamp(-1.0, 1.0)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        return self.mode_actions(observation) if deterministic else self.exploration_actions(observation)
+
+    def acting_module(self) -> ActingModule:
+        """``obs -> tanh(mu(s))``, the deterministic action (for export)."""
+        return ActingModule(self.mode_actions, {"actor": self.actor}, takes_noise=False, action_dim=self.action_dim)
+
+
+MlpPolicy = ReBRACPolicy
+
+
+class CnnPolicy(ReBRACPolicy):
+    """ReBRAC policy for image observations: one IMPALA-small encoder per network (and its targets' copies).
+    Takes the arguments of :class:`ReBRACPolicy`."""
+
+    def __init__(self, observation_space: spaces.Space, action_space: spaces.Box, lr_schedule: Schedule, **kwargs: Any):
+        kwargs.setdefault("features_extractor_class", ImpalaEncoder)
+        super().__init__(observation_space, action_space, lr_schedule, **kwargs)
+
+
+class MultiInputPolicy(ReBRACPolicy):
+    """ReBRAC policy for ``Dict`` observations: an IMPALA encoder per image key, vector keys flattened, per
+    network. Takes the arguments of :class:`ReBRACPolicy`."""
+
+    def __init__(self, observation_space: spaces.Space, action_space: spaces.Box, lr_schedule: Schedule, **kwargs: Any):
+        kwargs.setdefault("features_extractor_class", ImpalaCombinedExtractor)
+        super().__init__(observation_space, action_space, lr_schedule, **kwargs)
