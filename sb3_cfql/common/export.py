@@ -220,4 +220,5 @@ def _export_onnx(module: ExportablePolicy, inputs: Tuple[th.Tensor, ...], path: 
         dynamo=True,
         verbose=False,
         optimize=True,
+        external_data=False,  # one self-contained file (weights inside, not in a ".data" file beside it)
     )
