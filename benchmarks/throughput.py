@@ -1,4 +1,5 @@
-"""Training throughput of CFQL and FQL: updates/s, achieved GFLOP/s and the ratio to this machine's GEMM rate.
+"""Training throughput of every registered algorithm (``sb3_cfql.ALGOS``): updates/s, achieved GFLOP/s and
+the ratio to this machine's GEMM rate.
 
     python -m benchmarks.throughput                       # state agents, CPU (and CUDA when present)
     python -m benchmarks.throughput --pixels              # adds the pixel agent (IMPALA x 4 encoders)
@@ -7,7 +8,7 @@
     python -m benchmarks.throughput --no-state --eval          # evaluation episodes/s over VecEnvs of N envs
     python -m benchmarks.throughput --modes eager compile bf16 compile+bf16   # the opt-in fast paths
 
-Each configuration runs full updates (``CFQL._update``: every loss, backward, Polyak, Adam) on random
+Each configuration runs full updates (``_update``: every loss, backward, Polyak, Adam) on random
 batches of the cube-single shapes (state: 28-dim observations, 5-dim actions; pixels: 3 stacked 64x64 RGB
 frames), after warm-up, and reports the median updates/s over several timed windows. FLOPs of one update
 are counted with ``torch.utils.flop_counter`` (matmuls and convolutions, forward and backward), and the
@@ -33,7 +34,8 @@ import torch as th
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from torch.utils.flop_counter import FlopCounterMode
 
-from sb3_cfql import CFQL, FQL
+from sb3_cfql import ALGOS, get_algo
+from sb3_cfql.common.offline_algorithm import OfflineAlgorithm
 
 OBS_DIM, ACT_DIM = 28, 5
 
@@ -96,15 +98,14 @@ def gemm_gflops(device: th.device, m: int = 256, k: int = 512, n: int = 512, sec
     return 2.0 * m * k * n * count / (time.perf_counter() - start) / 1e9
 
 
-def make_model(algo: str, net_arch: List[int], pixels: bool, batch_size: int, device: str, **kwargs) -> CFQL:
-    cls = CFQL if algo == "cfql" else FQL
+def make_model(algo: str, net_arch: List[int], pixels: bool, batch_size: int, device: str, **kwargs) -> OfflineAlgorithm:
+    cls = get_algo(algo)
     policy = "CnnPolicy" if pixels else "MlpPolicy"
     return cls(
         policy,
         _ShapeEnv(pixels),
         policy_kwargs=dict(net_arch=net_arch),
         batch_size=batch_size,
-        alpha=300.0,
         frame_stack=3 if pixels else 1,
         p_aug=0.5 if pixels else 0.0,
         device=device,
@@ -113,11 +114,19 @@ def make_model(algo: str, net_arch: List[int], pixels: bool, batch_size: int, de
     )
 
 
-def flops_per_update(model: CFQL, batch: ReplayBufferSamples) -> float:
+def update(model: OfflineAlgorithm, batch: ReplayBufferSamples) -> None:
+    """One training update, counted (schedules such as ReBRAC's delayed actor follow the update count)."""
+    model._update(batch)
+    model._n_updates += 1
+
+
+def flops_per_update(model: OfflineAlgorithm, batch: ReplayBufferSamples, n: int = 2) -> float:
+    """FLOPs of one update, averaged over ``n`` consecutive updates (ReBRAC trains its actor every second)."""
     counter = FlopCounterMode(display=False)
     with counter:
-        model._update(batch)
-    return float(counter.get_total_flops())
+        for _ in range(n):
+            update(model, batch)
+    return float(counter.get_total_flops()) / n
 
 
 def measure(
@@ -135,19 +144,20 @@ def measure(
     batches = random_batches(4, batch_size, pixels, device)
     flops = flops_per_update(make_model(algo, net_arch, pixels, batch_size, str(device), **kwargs), batches[0])
     model = make_model(algo, net_arch, pixels, batch_size, str(device), **mode_kwargs(mode), **kwargs)
-    model.disc_decay_steps = 1_000_000
+    if hasattr(model, "disc_decay_steps"):
+        model.disc_decay_steps = 1_000_000
     start = time.perf_counter()
-    model._update(batches[0])  # compiles in the compile modes
+    update(model, batches[0])  # compiles in the compile modes
     _sync(device)
     first = time.perf_counter() - start
-    for i in range(warmup):
-        model._update(batches[i % len(batches)])
+    for i in range(max(warmup, 2)):  # both graphs of an algorithm with a delayed actor are compiled here
+        update(model, batches[i % len(batches)])
     _sync(device)
     rates = []
     for _ in range(windows):
         start = time.perf_counter()
         for i in range(window_updates):
-            model._update(batches[i % len(batches)])
+            update(model, batches[i % len(batches)])
         _sync(device)
         rates.append(window_updates / (time.perf_counter() - start))
     median = statistics.median(rates)
@@ -183,7 +193,7 @@ def main(argv: Optional[List[str]] = None) -> None:
     parser.add_argument("--window-updates", type=int, default=10, help="updates per timed window")
     parser.add_argument("--warmup", type=int, default=5, help="untimed updates first")
     parser.add_argument("--pixel-batches", type=int, nargs="*", default=[256, 32])
-    parser.add_argument("--algos", nargs="*", default=["fql", "cfql"], choices=["fql", "cfql"])
+    parser.add_argument("--algos", nargs="*", default=list(ALGOS), choices=list(ALGOS), help="registered algorithms (default: all)")
     parser.add_argument("--modes", nargs="*", default=["eager"], choices=list(MODES), help="precision/compile modes")
     parser.add_argument("--nets", nargs="*", default=["4x512", "3x256", "2x64"], help="state network sizes")
     parser.add_argument("--eval", action="store_true", help="also measure evaluation episodes/s (cube-single env)")
@@ -195,7 +205,7 @@ def main(argv: Optional[List[str]] = None) -> None:
     devices = args.device or (["cpu", "cuda"] if th.cuda.is_available() else ["cpu"])
     print(f"torch {th.__version__}, threads {th.get_num_threads()}, cores {os.cpu_count()}")
     state_configs = [(name, [int(name.split("x")[1])] * int(name.split("x")[0]), 256) for name in args.nets]
-    header = f"{'device':6} {'agent':6} {'algo':5} {'net':6} {'mode':12} {'batch':>5} {'updates/s':>10} {'(min-max)':>15} {'GFLOP/upd':>9} {'GFLOP/s':>8} {'GEMM':>7} {'ratio':>6} {'1st upd s':>9}"
+    header = f"{'device':6} {'agent':6} {'algo':6} {'net':6} {'mode':12} {'batch':>5} {'updates/s':>10} {'(min-max)':>15} {'GFLOP/upd':>9} {'GFLOP/s':>8} {'GEMM':>7} {'ratio':>6} {'1st upd s':>9}"
     for dev_name in devices:
         device = th.device(dev_name)
         gemm = gemm_gflops(device)
@@ -218,7 +228,7 @@ def main(argv: Optional[List[str]] = None) -> None:
             ]
         for agent, algo, name, arch, batch, mode in rows:
             if "graphs" in mode and device.type != "cuda":
-                print(f"{dev_name:6} {agent:6} {algo:5} {name:6} {mode:12} {batch:5d}  (CUDA graphs need a CUDA device; skipped)")
+                print(f"{dev_name:6} {agent:6} {algo:6} {name:6} {mode:12} {batch:5d}  (CUDA graphs need a CUDA device; skipped)")
                 continue
             pixels = agent == "pixels"
             windows = max(2, args.windows // 2) if pixels and device.type == "cpu" else args.windows
@@ -226,7 +236,7 @@ def main(argv: Optional[List[str]] = None) -> None:
             warmup = 2 if pixels and device.type == "cpu" else args.warmup
             r = measure(algo, arch, batch, pixels, device, windows, per_window, warmup, mode=mode)
             print(
-                f"{dev_name:6} {agent:6} {algo:5} {name:6} {mode:12} {batch:5d} {r['updates_per_s']:10.2f} "
+                f"{dev_name:6} {agent:6} {algo:6} {name:6} {mode:12} {batch:5d} {r['updates_per_s']:10.2f} "
                 f"{'(' + format(r['min'], '.2f') + '-' + format(r['max'], '.2f') + ')':>15} {r['gflop_per_update']:9.2f} "
                 f"{r['gflops']:8.1f} {gemm:7.0f} {r['gflops'] / gemm:6.2f} {r['first_update_s']:9.1f}",
                 flush=True,
@@ -243,8 +253,9 @@ def measure_evaluation(n_envs_list: List[int], device: str, episodes: int = 20) 
     import sb3_cfql
 
     task = "cube-single-singletask-task1-v0"
-    model = make_model("cfql", [512] * 4, False, 256, device)  # cube-single spaces: 28-dim state, 5-dim action
-    print(f"\nevaluation: {task}, CFQL 4x512 policy, {episodes} episodes of 200 steps")
+    algo = list(ALGOS)[-1]
+    model = make_model(algo, [512] * 4, False, 256, device)  # cube-single spaces: 28-dim state, 5-dim action
+    print(f"\nevaluation: {task}, {get_algo(algo).__name__} 4x512 policy, {episodes} episodes of 200 steps")
     print(f"{'n_envs':>6} {'episodes/s':>10} {'env steps/s':>11}")
     for n_envs in n_envs_list:
         venv = sb3_cfql.make_vec_env(task, n_envs=n_envs)
