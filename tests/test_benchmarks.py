@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+import sb3_cfql
 import yaml
 
 from benchmarks import common, report, run, sweep
@@ -319,7 +321,7 @@ def test_throughput_benchmark_prints_a_row_per_configuration_and_mode(capsys):
     assert "CUDA graphs need a CUDA device; skipped" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("algo", ["cfql", "fql"])
+@pytest.mark.parametrize("algo", list(sb3_cfql.ALGOS))
 def test_zoo_yaml_matches_the_benchmark_yaml_for_the_25_state_tasks(algo):
     """The rl-zoo3 files carry the same algorithm keys as hyperparams/<algo>.yml, no runner keys, the
     task's relabelled dataset and the is_success wrapper."""
