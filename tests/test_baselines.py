@@ -263,3 +263,35 @@ def test_trains_saves_loads_and_predicts_identically(cls, train_file, tmp_path):
     result = sb3_cfql.evaluate(loaded, sb3_cfql.make_vec_env(TASK, n_envs=2), n_eval_episodes=2)
     assert 0.0 <= result["success_rate"] <= 1.0 and len(result["successes"]) == 2
     env.close()
+
+
+# -------------------------------------------------------------------------------------------- pixels
+@pytest.mark.usefixtures("one_thread")
+@pytest.mark.parametrize("cls", [IQL, ReBRAC])
+@pytest.mark.parametrize("policy", ["CnnPolicy", "MultiInputPolicy"])
+def test_pixel_policies_train_every_encoder_save_load_and_predict_identically(cls, policy, tmp_path):
+    """One IMPALA encoder per network (and the targets' copies), each moved by training; the saved model
+    acts as the trained one, from frames stacked by the env as the buffer stacks them."""
+    from sb3_cfql.common.torch_layers import ImpalaCombinedExtractor, ImpalaEncoder
+    from sb3_cfql.common.wrappers import FrameStackChannels
+    from tests.test_pixels import RandomImageEnv, random_dataset, small
+
+    proprio = 4 if policy == "MultiInputPolicy" else 0
+    env = RandomImageEnv(size=16, proprio_dim=proprio)
+    if proprio:
+        env = FrameStackChannels(env, 3, keys=["pixels"])
+    model = cls(policy, env, dataset=random_dataset(size=16, proprio_dim=proprio), batch_size=8, policy_kwargs=small(), seed=0)
+    p = model.policy
+    nets = list(p.net_names) + list(p.target_names)
+    encoders = [getattr(p, n).encoder for n in nets]
+    assert all(isinstance(e, ImpalaCombinedExtractor if proprio else ImpalaEncoder) for e in encoders)
+    assert len({id(e) for e in encoders}) == len(nets)  # one per network, targets included
+    before = {n: {k: v.clone() for k, v in getattr(p, n).encoder.state_dict().items()} for n in nets}
+    model.learn(4)  # ReBRAC's targets move on its second and fourth updates
+    for n in nets:
+        after = getattr(p, n).encoder.state_dict()
+        assert any(not th.equal(before[n][k], v) for k, v in after.items()), f"{n} encoder did not change"
+    model.save(tmp_path / "model.zip")
+    loaded = cls.load(tmp_path / "model.zip", device="cpu")
+    obs = model.env.reset()
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
