@@ -245,7 +245,7 @@ def test_two_processes_missing_the_same_dataset_generate_it_once(tmp_path):
     with np.load(spec["path"]) as data:
         assert data["observations"].shape[0] == 2 * 60
     assert os.path.exists(spec["path"].replace(".npz", "-val.npz"))
-    assert not [p for p in Path(spec["out_dir"]).iterdir() if p.name.endswith(".tmp")]
+    assert not [p for p in Path(spec["out_dir"]).iterdir() if p.name.endswith((".tmp", ".lock"))]
 
 
 def test_a_killed_generation_blocks_nothing_and_leaves_no_partial_file(tmp_path):
@@ -266,7 +266,7 @@ def test_a_killed_generation_blocks_nothing_and_leaves_no_partial_file(tmp_path)
     assert time.time() - start < 60
     with np.load(path) as data:
         assert data["observations"].shape[0] == 2 * 60
-    assert not os.path.exists(spec["path"] + ".tmp")
+    assert not os.path.exists(spec["path"] + ".tmp") and not os.path.exists(lock)
 
 
 def test_yaml_files_of_the_suite_still_load_for_every_registered_algorithm_with_a_file():

@@ -429,20 +429,37 @@ def save_dataset(path: str, arrays: Dict[str, np.ndarray], format: str = "npz", 
 def output_lock(path: str) -> Iterator[None]:
     """Hold an exclusive ``fcntl.flock`` on ``path + ".lock"`` (created beside ``path``) while writing it.
 
-    One writer per file at a time; the others wait. The OS releases the lock when its process dies, so
-    a killed generation never blocks the next one; the empty ``.lock`` file stays (removing it would let
-    two processes lock two different files of the same name).
+    One writer per file at a time; the others wait. The holder removes the lock file before it releases
+    the lock, and a waiter that then gets the lock of a removed file locks the current one instead. The
+    OS releases the lock when its process dies, so a killed generation never blocks the next one (its
+    lock file stays, unlocked, until the next generation removes it).
 
     :param path: the file about to be written.
     """
     lock_path = os.fspath(path) + ".lock"
     os.makedirs(os.path.dirname(os.path.abspath(lock_path)), exist_ok=True)
-    with open(lock_path, "a") as f:
-        fcntl.flock(f.fileno(), fcntl.LOCK_EX)
+    while True:
+        fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
-            yield
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            try:
+                current = os.fstat(fd).st_ino == os.stat(lock_path).st_ino
+            except FileNotFoundError:
+                current = False
+        except BaseException:
+            os.close(fd)
+            raise
+        if current:
+            break
+        os.close(fd)  # the lock of a file removed by the previous holder: lock the current one
+    try:
+        yield
+    finally:
+        try:
+            with contextlib.suppress(FileNotFoundError):
+                os.remove(lock_path)
         finally:
-            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+            os.close(fd)  # releases the lock
 
 
 def generate_dataset(
