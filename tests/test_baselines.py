@@ -295,3 +295,48 @@ def test_pixel_policies_train_every_encoder_save_load_and_predict_identically(cl
     loaded = cls.load(tmp_path / "model.zip", device="cpu")
     obs = model.env.reset()
     np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
+
+
+# -------------------------------------------------------------------------------------- the base
+def test_a_dataset_of_another_env_is_rejected_naming_the_algorithm_and_the_file(train_file):
+    from sb3_cfql.data.dataset import DatasetError
+
+    env = sb3_cfql.make_env("cube-double-singletask-task1-v0")  # 40-dim observations; the file has cube-single's
+    model = IQL("MlpPolicy", env, dataset=train_file, policy_kwargs=SMALL)
+    with pytest.raises(DatasetError, match=r"IQL cannot use this dataset for env cube-double-singletask-task1-v0.*cube-single-play-v0"):
+        model.learn(1)
+
+
+@pytest.mark.parametrize("cls", [IQL, ReBRAC, sb3_cfql.CFQL])
+def test_critic_targets_use_the_buffers_discounts_when_it_provides_them(cls):
+    """SB3 buffers may return per-transition ``discounts`` (n-step returns); with them the TD target uses them
+    instead of ``gamma`` (here 0 everywhere: the target is the reward alone)."""
+    model = make(cls)
+    batch = make_batch()._replace(discounts=th.zeros(B, 1))
+    feats = model.policy.critic.encode(batch.observations)
+    if cls is IQL:
+        loss, qs = model.critic_loss(feats, batch)
+        expected = ((qs - batch.rewards.squeeze(-1)) ** 2).sum(0).mean()
+    elif cls is ReBRAC:
+        loss, qs = model.critic_loss(feats, batch, th.zeros(B, ACT))
+        expected = ((qs - batch.rewards.squeeze(-1)) ** 2).mean()
+    else:
+        loss, qs = model.critic_loss(feats, batch)
+        expected = ((qs - batch.rewards.squeeze(-1)) ** 2).mean()
+    assert th.allclose(loss, expected, atol=1e-6)
+
+
+@pytest.mark.parametrize("cls,name", [(sb3_cfql.CFQL, "cfql-0.1.0.zip"), (sb3_cfql.FQL, "fql-0.1.0.zip")])
+def test_models_saved_by_version_0_1_0_still_load_and_act(cls, name):
+    """Zips written before the offline base existed (and without checksums) load, act and train on."""
+    path = os.path.join(os.path.dirname(__file__), "data", name)
+    model = cls.load(path)
+    assert isinstance(model, cls) and model.policy.optimizer.state  # the Adam moments came back too
+    obs = np.linspace(-1, 1, 4 * 5, dtype=np.float32).reshape(5, 4)
+    actions, _ = model.predict(obs, deterministic=True)
+    assert actions.shape == (5, ACT) and np.isfinite(actions).all()
+    # The networks are the saved ones: the actor's output for these inputs is not that of a fresh model.
+    fresh, _ = make(cls).predict(obs, deterministic=True)
+    assert not np.allclose(actions, fresh)
+    losses = model._update(make_batch())
+    assert bool(th.isfinite(losses["total_loss"]))

@@ -304,21 +304,29 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
     def _setup_offline_data(self) -> None:
         if self.offline_buffer is not None:
             return
+        from sb3_cfql.data.dataset import DatasetError
         from sb3_cfql.data.resolve import make_offline_buffers
 
-        self.offline_buffer, self.val_buffer = make_offline_buffers(
-            self.dataset,
-            self.val_dataset,
-            task_name=self.task_name,
-            observation_space=self.observation_space,
-            action_space=self.action_space,
-            device=self.device,
-            frame_stack=self.frame_stack,
-            success_timing=self.success_timing,
-            storage_device=self.storage_device,
-            confounder=self.confounder,
-            verbose=self.verbose,
-        )
+        try:
+            self.offline_buffer, self.val_buffer = make_offline_buffers(
+                self.dataset,
+                self.val_dataset,
+                task_name=self.task_name,
+                observation_space=self.observation_space,
+                action_space=self.action_space,
+                device=self.device,
+                frame_stack=self.frame_stack,
+                success_timing=self.success_timing,
+                storage_device=self.storage_device,
+                confounder=self.confounder,
+                verbose=self.verbose,
+            )
+        except DatasetError as error:
+            # The message names the file and the key; say which algorithm and env expected otherwise.
+            raise DatasetError(
+                f"{self.algorithm_name} cannot use this dataset for env {self.task_name or '(unnamed)'} "
+                f"(observations {self.observation_space}, actions {self.action_space}): {error}"
+            ) from error
 
     # ---------------------------------------------------------------------- what a subclass defines
     def compute_losses(self, batch: ReplayBufferSamples, noises: Optional[Dict[str, th.Tensor]] = None, **inputs: Any) -> Dict[str, th.Tensor]:
