@@ -1,4 +1,4 @@
-"""Each loss term of one CFQL update, pinned against spec/ALGORITHM.md (numbers refer to its list)."""
+"""Each loss term of one CFQL update, pinned against docs/algorithms.md (numbers refer to its FQL and CFQL list)."""
 
 import copy
 import math

@@ -29,7 +29,7 @@ def small(**kwargs):
 
 
 ENCODED_NETS = ("critic", "flow", "actor", "discriminator")
-# Which encoder each loss term trains (spec/ALGORITHM.md, Architecture: each encoder sees only its
+# Which encoder each loss term trains (docs/algorithms.md, FQL and CFQL: each encoder sees only its
 # network's loss; the actor's Q term reaches the one-step actor only).
 TRAINED_BY = {
     "critic_loss": {"critic"},
