@@ -340,3 +340,27 @@ def test_models_saved_by_version_0_1_0_still_load_and_act(cls, name):
     assert not np.allclose(actions, fresh)
     losses = model._update(make_batch())
     assert bool(th.isfinite(losses["total_loss"]))
+
+
+@pytest.mark.usefixtures("one_thread")
+@pytest.mark.parametrize("cls,objective", [(IQL, "same"), (ReBRAC, "balanced")])
+def test_baselines_fine_tune_online_with_their_objectives(cls, objective, train_file):
+    env = sb3_cfql.make_env(TASK)
+    model = cls("MlpPolicy", env, dataset=train_file, seed=0, batch_size=32, policy_kwargs=dict(net_arch=[32, 32]))
+    model.learn(20)
+    assert model.online_objectives == ("same", "balanced")
+    model.learn_online(60, objective=objective, log_interval=1)
+    assert model.online_objective == objective and model.online_size() == 60
+    assert model._n_updates == 20 + 60  # one update per env step online
+    with pytest.raises(ValueError, match="unknown online objective 'fql' for " + cls.__name__):
+        model.learn_online(5, objective="fql")
+    env.close()
+
+
+def test_rebrac_refuses_online_fine_tuning_with_a_next_action_penalty(train_file):
+    env = sb3_cfql.make_env(TASK)
+    model = ReBRAC("MlpPolicy", env, dataset=train_file, alpha_critic=0.01, batch_size=32, policy_kwargs=dict(net_arch=[32, 32]))
+    model.learn(4)  # offline, the dataset's next actions come with each batch
+    with pytest.raises(ValueError, match="alpha_critic=0 only"):
+        model.learn_online(5)
+    env.close()

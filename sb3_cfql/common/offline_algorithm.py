@@ -356,9 +356,13 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
             return self.gamma
         return discounts.reshape(-1).to(batch.rewards.dtype)
 
-    def sample_offline_batch(self, batch_size: int) -> Tuple[ReplayBufferSamples, Dict[str, Any]]:
-        """An offline minibatch and the extra arguments of ``compute_losses`` that come with it."""
-        return self.offline_buffer.sample(batch_size), {}
+    def sample_offline_batch(self, batch_size: int, buffer: Any = None) -> Tuple[ReplayBufferSamples, Dict[str, Any]]:
+        """An offline minibatch and the extra arguments of ``compute_losses`` that come with it.
+
+        :param batch_size: number of transitions
+        :param buffer: the offline buffer to sample (default: the training data; validation passes its own)
+        """
+        return (self.offline_buffer if buffer is None else buffer).sample(batch_size), {}
 
     def _on_learn_start(self, total_timesteps: int) -> None:
         """Called by the offline ``learn`` once the step counters are set (e.g. to fix a schedule's length)."""
@@ -441,7 +445,8 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
         self.policy.set_training_mode(False)
         try:
             with th.no_grad():
-                losses = self._losses(self.val_buffer.sample(batch_size or self.batch_size))
+                batch, extras = self.sample_offline_batch(batch_size or self.batch_size, buffer=self.val_buffer)
+                losses = self._losses(batch, **extras)
         finally:
             self.policy.set_training_mode(True)
         return {key: float(losses[key]) for key in self.val_loss_keys if key in losses}

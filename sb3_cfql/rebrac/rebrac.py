@@ -171,13 +171,13 @@ class ReBRAC(OfflineAlgorithm):
         """The target policy's smoothing noise ``epsilon ~ N(0, I)`` (scaled and clipped in the critic loss)."""
         return dict(target=th.randn_like(actions))
 
-    def sample_offline_batch(self, batch_size: int) -> Tuple[ReplayBufferSamples, Dict[str, Any]]:
+    def sample_offline_batch(self, batch_size: int, buffer: Any = None) -> Tuple[ReplayBufferSamples, Dict[str, Any]]:
         """With ``alpha_critic > 0``, the dataset's next actions come with the batch (the action at the next row;
         where a transition ends an episode with explicit next observations the reference's ``index + 1`` is
         kept: the next episode's first action)."""
+        buffer = self.offline_buffer if buffer is None else buffer
         if self.alpha_critic <= 0.0:
-            return self.offline_buffer.sample(batch_size), {}
-        buffer = self.offline_buffer
+            return buffer.sample(batch_size), {}
         rows = buffer.valid_indices[np.random.randint(0, len(buffer.valid_indices), size=batch_size)]
         batch = buffer.sample_indices(rows)
         next_rows = np.minimum(rows + 1, len(buffer.dataset) - 1)
