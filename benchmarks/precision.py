@@ -21,6 +21,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np  # noqa: E402
 import torch as th  # noqa: E402
 
+from sb3_cfql import ALGOS  # noqa: E402
+
 TASK = "cube-single-singletask-task1-v0"
 
 
@@ -45,14 +47,15 @@ def held_out_losses(model, val, batches: int = 8, batch_size: int = 256, seed: i
                 rewards=th.as_tensor(rewards[idx]).unsqueeze(-1),
             )
             losses = model.compute_losses(batch)
-            for key in ("critic_loss", "bc_flow_loss", "distill_loss"):
-                sums[key] = sums.get(key, 0.0) + float(losses[key]) / batches
+            for key in model.val_loss_keys:
+                if key in losses and key != "total_loss":
+                    sums[key] = sums.get(key, 0.0) + float(losses[key]) / batches
     return sums
 
 
 def main(argv: Optional[List[str]] = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--algo", default="cfql", choices=["cfql", "fql"])
+    parser.add_argument("--algo", default="cfql", choices=list(ALGOS), help="a registered algorithm")
     parser.add_argument("--net", default="4x512", help="DEPTHxWIDTH")
     parser.add_argument("--steps", type=int, default=1500)
     parser.add_argument("--precisions", nargs="*", default=["fp32", "bf16"])
@@ -75,7 +78,7 @@ def main(argv: Optional[List[str]] = None) -> None:
         generate_dataset("cube-single", episodes=args.episodes, seed=args.seed, out_dir=args.data, workers=min(2, os.cpu_count() or 1))
     val = load_ogbench_dataset(train_file.replace(".npz", "-val.npz"), env_name=TASK)
     depth, width = (int(v) for v in args.net.split("x"))
-    cls = sb3_cfql.CFQL if args.algo == "cfql" else sb3_cfql.FQL
+    cls = sb3_cfql.get_algo(args.algo)
     eval_env = sb3_cfql.make_vec_env(TASK, n_envs=2)
     rows = []
     for precision in args.precisions:
@@ -90,12 +93,13 @@ def main(argv: Optional[List[str]] = None) -> None:
         metrics = sb3_cfql.evaluate(model, eval_env, n_eval_episodes=args.eval_episodes, seed=args.seed + 1000)
         rows.append((precision, rate, losses, float(((pred - th.as_tensor(val.actions)) ** 2).mean()),
                      reach_distance(model, episodes=3, seed=args.seed + 2000), 100 * metrics["success_rate"]))
-    print(f"\n{args.algo.upper()} {args.net}, {args.steps} updates, seed {args.seed}, {TASK}, threads {th.get_num_threads()}")
-    print("| precision | updates/s | val critic | val BC flow | val distill | held-out action MSE | closest gripper-cube (m) | success (%) |")
-    print("|---|---|---|---|---|---|---|---|")
+    keys = list(rows[0][2]) if rows else []
+    print(f"\n{cls.__name__} {args.net}, {args.steps} updates, seed {args.seed}, {TASK}, threads {th.get_num_threads()}")
+    print("| precision | updates/s | " + " | ".join(f"val {k}" for k in keys) + " | held-out action MSE | closest gripper-cube (m) | success (%) |")
+    print("|---|---|" + "---|" * len(keys) + "---|---|---|")
     for precision, rate, losses, mse, reach, success in rows:
-        print(f"| {precision} | {rate:.1f} | {losses['critic_loss']:.4f} | {losses['bc_flow_loss']:.4f} | "
-              f"{losses['distill_loss']:.4f} | {mse:.4f} | {reach:.3f} | {success:.0f} |")
+        cells = " | ".join(f"{losses[k]:.4f}" for k in keys)
+        print(f"| {precision} | {rate:.1f} | {cells} | {mse:.4f} | {reach:.3f} | {success:.0f} |")
 
 
 if __name__ == "__main__":
