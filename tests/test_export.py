@@ -7,6 +7,7 @@ import torch as th
 from gymnasium import spaces
 from torch import nn
 
+import sb3_cfql
 from sb3_cfql import CFQL
 from sb3_cfql.common.export import OneStepActor, export_policy, exportable_policy
 
@@ -167,10 +168,31 @@ def _saved(model, tmp_path):
     return tmp_path / "model.zip"
 
 
-def test_fallback_wraps_the_one_step_actor_and_errors_name_the_problem(models, tmp_path):
+def test_fallback_wraps_the_one_step_actor_and_errors_name_the_problem(models, tmp_path, monkeypatch):
     model = models["MlpPolicy"]
-    assert isinstance(exportable_policy(model).acting, OneStepActor)
+
+    def undefined():
+        raise NotImplementedError
+
+    monkeypatch.setattr(model.policy, "acting_module", undefined, raising=False)
+    module = exportable_policy(model)
+    assert isinstance(module.acting, OneStepActor)
+    obs = observations(model)
+    with th.no_grad():
+        got = module(th.as_tensor(obs), th.zeros(len(obs), 3)).numpy()
+    np.testing.assert_allclose(got, model.predict(obs, deterministic=True)[0], atol=2e-5, rtol=1e-5)
     with pytest.raises(ValueError, match="suffix"):
         export_policy(model, tmp_path / "policy.bin")
     with pytest.raises(ValueError, match="noise must be"):
         export_policy(model, tmp_path / "policy.pt", noise="sampled")
+
+
+@pytest.mark.parametrize("algo", list(sb3_cfql.ALGOS))
+def test_every_registered_algorithm_exports_its_deterministic_predict(algo, tmp_path, one_thread):
+    """Each algorithm's acting network (the one-step actor, or a Gaussian actor's mean) through TorchScript."""
+    env = ToyEnv(spaces.Box(-np.inf, np.inf, (6,), np.float32))
+    model = sb3_cfql.ALGOS[algo]("MlpPolicy", env, dataset=state_dataset(), batch_size=8, policy_kwargs=dict(net_arch=[32, 32]), seed=0)
+    model.learn(3)
+    path = export_policy(model, tmp_path / "policy.pt", noise="zero")
+    obs = observations(model)
+    np.testing.assert_allclose(run_exported(path, "torchscript", [obs]), model.predict(obs, deterministic=True)[0], atol=2e-5, rtol=1e-5)

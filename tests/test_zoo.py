@@ -9,7 +9,6 @@ import yaml
 pytest.importorskip("rl_zoo3")
 
 import sb3_cfql  # noqa: E402
-from sb3_cfql import CFQL  # noqa: E402
 from tests.helpers import make_ogbench_npz  # noqa: E402
 
 ENV = "cube-single-singletask-task1-v0"
@@ -48,7 +47,7 @@ def test_rl_zoo_trains_saves_and_evaluates_with_success_rate(algo, zoo_dir, one_
               "--eval-freq", "10", "--eval-episodes", "1", "--n-eval-envs", "1", "--verbose", "0"])
 
     run = zoo_dir / "logs" / algo / f"{ENV}_1"
-    model = CFQL.load(run / f"{ENV}.zip")
+    model = sb3_cfql.ALGOS[algo].load(run / f"{ENV}.zip")
     assert model.num_timesteps == 20 and model.causal == (algo == "cfql")
     assert model.predict(model.observation_space.sample())[0].shape == (5,)
     evals = np.load(run / "evaluations.npz")

@@ -54,16 +54,21 @@ def acting_module(policy: nn.Module) -> nn.Module:
     """The network that maps ``(obs[, noise])`` to actions in [-1, 1] before rescaling.
 
     ``policy.acting_module()`` when the policy defines it (a module with a ``takes_noise`` attribute),
-    otherwise :class:`OneStepActor` around ``policy.actor``.
+    otherwise (no such method, or one that raises ``NotImplementedError``) :class:`OneStepActor` around
+    ``policy.actor``.
 
     :param policy: an SB3 policy of this package
     :return: the acting module (its parameters are the policy's, not copies)
     """
     if hasattr(policy, "acting_module"):
-        module = policy.acting_module()
-        if not hasattr(module, "takes_noise"):
-            raise TypeError(f"{type(policy).__name__}.acting_module() must return a module with a boolean 'takes_noise' attribute")
-        return module
+        try:
+            module = policy.acting_module()
+        except NotImplementedError:
+            module = None  # a policy class that does not define it: the fallback below
+        if module is not None:
+            if not hasattr(module, "takes_noise"):
+                raise TypeError(f"{type(policy).__name__}.acting_module() must return a module with a boolean 'takes_noise' attribute")
+            return module
     if isinstance(getattr(policy, "actor", None), nn.Module):
         return OneStepActor(policy.actor)
     raise TypeError(f"cannot export {type(policy).__name__}: it has neither acting_module() nor an 'actor' network")
