@@ -98,8 +98,9 @@ def record_video(
 
     :param model: anything with SB3's ``predict(obs, deterministic=...)`` (a trained CFQL / FQL)
     :param env: a Gymnasium env that renders RGB arrays, or an env id: OGBench names are built with
-        :func:`sb3_cfql.make_env` (e.g. ``env_kwargs=dict(width=320, height=240, max_episode_steps=200)``),
-        other ids with ``gym.make(id, render_mode="rgb_array", **env_kwargs)``
+        :func:`sb3_cfql.make_env` (e.g. ``env_kwargs=dict(width=320, height=240, max_episode_steps=200)``;
+        in the visual envs the render is the observation, so keep their size there), other ids with
+        ``gym.make(id, render_mode="rgb_array", **env_kwargs)``
     :param path: the MP4 file to write (folders are created)
     :param n_episodes: episodes to record
     :param deterministic: ``predict``'s flag (stochastic by default, as the papers evaluate)
