@@ -83,7 +83,7 @@ def plot_online_curves(runs: Sequence[Dict[str, Any]], path: Path) -> None:
     plt = _plt()
     ncols = min(3, len(envs))
     nrows = int(np.ceil(len(envs) / ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(4.6 * ncols, 3.4 * nrows), squeeze=False)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(max(5.5, 4.6 * ncols), 3.6 * nrows), squeeze=False)
     for ax, env in zip(axes.flat, envs):
         end, switch = 0, None
         for (e, algo), g in groups.items():
@@ -96,16 +96,16 @@ def plot_online_curves(runs: Sequence[Dict[str, Any]], path: Path) -> None:
             end, switch = max(end, int(g["steps"][-1])), g["switch"]
         ax.axvline(switch, color="k", ls="--", lw=1)
         ax.axvspan(switch, end, color="0.9", zorder=0)
-        ax.text(switch, 101, " online", fontsize=7, va="bottom")
+        ax.text(switch, 60, " online", fontsize=8, va="center", color="0.3")
         ax.set_title(env.replace("-singletask", ""), fontsize=9)
         ax.set_ylim(-3, 103)
         ax.set_xlabel("offline updates, then online env steps")
         ax.set_ylabel("success (%)")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left")
+        ax.legend(fontsize=7, loc="upper left", framealpha=0.9)
     for ax in list(axes.flat)[len(envs):]:
         ax.set_visible(False)
-    fig.suptitle("Offline-to-online: success during training (dashed: switch to online)", fontsize=11)
+    fig.suptitle("Offline to online (dashed line: the switch)", fontsize=11)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
