@@ -196,3 +196,18 @@ def test_every_registered_algorithm_exports_its_deterministic_predict(algo, tmp_
     path = export_policy(model, tmp_path / "policy.pt", noise="zero")
     obs = observations(model)
     np.testing.assert_allclose(run_exported(path, "torchscript", [obs]), model.predict(obs, deterministic=True)[0], atol=2e-5, rtol=1e-5)
+
+
+def test_model_export_method_writes_the_same_file_as_export_policy(tmp_path):
+    """``model.export(path)`` is ``export_policy(model, path)`` (TorchScript here: torch only)."""
+    import numpy as np
+    import torch as th
+
+    from sb3_cfql import IQL
+    from tests.test_losses import _BoxEnv
+
+    model = IQL("MlpPolicy", _BoxEnv(), seed=0, policy_kwargs=dict(net_arch=[16]))
+    path = model.export(tmp_path / "policy.pt")
+    module = th.jit.load(path)
+    obs = np.linspace(-1, 1, 8, dtype=np.float32).reshape(2, 4)
+    np.testing.assert_allclose(module(th.as_tensor(obs)).numpy(), model.predict(obs, deterministic=True)[0], atol=2e-5)

@@ -539,6 +539,21 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
         self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
         self.logger.dump(step=self.num_timesteps)
 
+    def export(self, path: Union[str, pathlib.Path], format: Optional[str] = None, noise: str = "input", opset: int = 18) -> str:
+        """Export the acting policy (encoder, actor, rescaling to the env's bounds) to TorchScript or ONNX
+        (``docs/deployment.md``).
+
+        :param path: output file (``.onnx``: ONNX; ``.pt``, ``.pth``, ``.ts``: TorchScript, unless ``format``)
+        :param format: "onnx", "torchscript" or None (from the suffix)
+        :param noise: "input" (the noise is the file's last input) or "zero" (``predict(deterministic=True)``);
+            ignored for policies that take no noise (IQL, ReBRAC)
+        :param opset: ONNX opset version
+        :return: the path written
+        """
+        from sb3_cfql.common.export import export_policy
+
+        return export_policy(self, path, format=format, noise=noise, opset=opset)
+
     # ------------------------------------------------------------------------------- save / load
     def save(
         self,
