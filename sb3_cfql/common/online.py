@@ -33,8 +33,6 @@ from typing import Any, ContextManager, Dict, List, Optional, Tuple, TypeVar, Un
 
 import numpy as np
 import torch as th
-from gymnasium import spaces
-from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.type_aliases import MaybeCallback
 
