@@ -364,3 +364,72 @@ def test_rebrac_refuses_online_fine_tuning_with_a_next_action_penalty(train_file
     with pytest.raises(ValueError, match="alpha_critic=0 only"):
         model.learn_online(5)
     env.close()
+
+
+# ------------------------------------------------------------------------- saved files, through the API
+def _saved(tmp_path, cls=IQL):
+    model = make(cls)
+    model._update(make_batch())
+    path = tmp_path / "model.zip"
+    model.save(path)
+    return model, path
+
+
+def test_load_rejects_a_truncated_model_file(tmp_path):
+    from sb3_cfql.common.save_util import SavedFileError
+
+    _, path = _saved(tmp_path)
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(SavedFileError, match="model.zip"):
+        IQL.load(path)
+
+
+def test_load_rejects_a_model_whose_tensor_changed_on_disk(tmp_path):
+    """A corrupted tensor never loads silently: the member's sha256 no longer matches."""
+    import zipfile
+
+    from sb3_cfql.common.save_util import SavedFileError
+
+    _, path = _saved(tmp_path)
+    with zipfile.ZipFile(path) as archive:
+        members = {name: archive.read(name) for name in archive.namelist()}
+    raw = bytearray(members["policy.pth"])
+    raw[len(raw) // 2] ^= 0xFF
+    members["policy.pth"] = bytes(raw)
+    with zipfile.ZipFile(path, "w") as archive:
+        for name, payload in members.items():
+            archive.writestr(name, payload)
+    with pytest.raises(SavedFileError, match="policy.pth"):
+        IQL.load(path)
+
+
+def test_load_names_the_algorithm_that_saved_the_file(tmp_path):
+    from sb3_cfql.common.save_util import SavedFileError
+
+    _, path = _saved(tmp_path, ReBRAC)
+    with pytest.raises(SavedFileError, match="saved by ReBRAC, loading with IQL"):
+        IQL.load(path)
+
+
+def test_a_crashed_save_leaves_the_old_file_and_the_next_save_cleans_up(tmp_path, monkeypatch):
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
+    model, path = _saved(tmp_path)
+    before = path.read_bytes()
+
+    def crash(self, target, *args, **kwargs):
+        with open(target, "wb") as f:
+            f.write(b"half a zip")
+        raise KeyboardInterrupt("power cut")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(BaseAlgorithm, "save", crash)
+        with pytest.raises(KeyboardInterrupt):
+            model.save(path)
+    assert path.read_bytes() == before  # the previous checkpoint is intact
+    # A process killed mid-save leaves its temporary file (here, one of a writer that no longer runs).
+    (tmp_path / ".model.zip.tmp-999999999-0badc0de").write_bytes(b"half a zip")
+    model.save(path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["model.zip"]  # no temporary file left behind
+    IQL.load(path)
