@@ -159,22 +159,7 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
         seed: Optional[int] = None,
         device: Union[th.device, str] = "auto",
     ):
-        self._check_base_arguments(
-            learning_rate=learning_rate,
-            batch_size=batch_size,
-            gamma=gamma,
-            tau=tau,
-            frame_stack=frame_stack,
-            p_aug=p_aug,
-            buffer_size=buffer_size,
-            learning_starts=learning_starts,
-            gradient_steps=gradient_steps,
-            success_timing=success_timing,
-            check_finite=check_finite,
-            torch_compile=torch_compile,
-            precision=precision,
-            policy_kwargs=policy_kwargs,
-        )
+        self._check_base_arguments(locals())
         self._check_action_space(env)
         self.task_name = _env_task_name(env)
         env = _maybe_wrap_frame_stack(env, policy, frame_stack)
@@ -235,7 +220,8 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
     def algorithm_name(self) -> str:
         return type(self).__name__
 
-    def _check_base_arguments(self, **args: Any) -> None:
+    def _check_base_arguments(self, args: Dict[str, Any]) -> None:
+        """Check the common arguments (``args``: the constructor's ``locals()``)."""
         algo = self.algorithm_name
         check_learning_rate(algo, args["learning_rate"])
         check_number(algo, "batch_size", args["batch_size"], low=1, integer=True)
