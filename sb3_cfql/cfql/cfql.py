@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+from functools import partial
 from typing import Any, ClassVar, Dict, Iterator, Optional, Tuple, Type, Union
 
 import torch as th
@@ -20,6 +21,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, ReplayBufferSamples, Schedule
 
 from sb3_cfql.cfql.policies import CFQLPolicy, CnnPolicy, MlpPolicy, MultiInputPolicy
+from sb3_cfql.common.flow import flow_matching_loss
 from sb3_cfql.common.offline_algorithm import (  # noqa: F401  (re-exported: importable from here as before)
     PRECISIONS,
     NonFiniteLossError,
@@ -241,14 +243,7 @@ class CFQL(OfflineAlgorithm):
         self, flow_features: th.Tensor, actions: th.Tensor, x0: Optional[th.Tensor] = None, t: Optional[th.Tensor] = None
     ) -> th.Tensor:
         """Flow matching: regress ``v(s, x_t, t)`` on ``x1 - x0`` at ``x_t = (1 - t) x0 + t x1`` [2]."""
-        if x0 is None:
-            x0 = th.randn_like(actions)
-        x1 = actions
-        if t is None:
-            t = th.rand(actions.shape[0], 1, device=actions.device, dtype=actions.dtype)
-        x_t = (1.0 - t) * x0 + t * x1
-        velocity = self.policy.flow.forward_features(flow_features, x_t, t).float()
-        return ((velocity - (x1 - x0)) ** 2).mean()
+        return flow_matching_loss(partial(self.policy.flow.forward_features, flow_features), actions, x0, t)
 
     def distill_loss(self, actor_actions: th.Tensor, flow_actions: th.Tensor) -> th.Tensor:
         """One-step policy output (unclipped) against the clipped flow actions for the same noise [4]."""

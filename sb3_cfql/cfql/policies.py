@@ -15,6 +15,7 @@ The shared pieces (``EncodedNet``, ``CriticEnsemble``, the base ``OfflinePolicy`
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Any, Dict, List, Optional, Type, Union
 
 import torch as th
@@ -22,6 +23,7 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 
+from sb3_cfql.common.flow import euler_integrate
 from sb3_cfql.common.networks import MLP, EnsembleMLP
 from sb3_cfql.common.policies import (  # noqa: F401  (EncodedNet, CriticEnsemble: importable from here as before)
     SELF_SCALING_EXTRACTORS,
@@ -172,13 +174,7 @@ class CFQLPolicy(OfflinePolicy):
     @th.no_grad()
     def flow_actions_from_features(self, features: th.Tensor, noise: th.Tensor, flow_steps: int) -> th.Tensor:
         """Euler integration of the BC flow from ``x_0 = z`` over ``flow_steps`` steps, then clip."""
-        x = noise
-        times = th.arange(flow_steps, device=noise.device, dtype=noise.dtype).div_(flow_steps)
-        t = th.empty(noise.shape[0], 1, device=noise.device, dtype=noise.dtype)
-        for i in range(flow_steps):
-            t.fill_(times[i])
-            x = x + self.flow.forward_features(features, x, t).float() / flow_steps
-        return x.clamp(-1.0, 1.0)
+        return euler_integrate(partial(self.flow.forward_features, features), noise, flow_steps)
 
     def flow_actions(self, obs: PyTorchObs, noise: th.Tensor, flow_steps: int = 10) -> th.Tensor:
         """Actions of the BC flow policy (no gradient)."""
