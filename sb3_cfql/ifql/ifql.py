@@ -1,0 +1,174 @@
+"""Implicit Flow Q-Learning (IFQL) on the package's offline base, as the CFQL paper's baseline.
+
+IFQL is the flow variant of implicit diffusion Q-learning (IDQL; Hansen-Estruch et al., 2023): IQL's value and
+critic, a behaviour-cloning flow policy, and rejection sampling when acting. The value and critic losses are
+IQL's own methods (:class:`~sb3_cfql.iql.iql.IQL`); each term reads against ``docs/algorithms.md`` (IFQL). As in
+the reference agent, every loss of an update comes from the same pre-update parameters and one Adam step
+updates all networks; the target critic is Polyak-averaged with the pre-update critic.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+from typing import Any, ClassVar, Dict, Optional, Tuple, Type, Union
+
+import torch as th
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
+
+from sb3_cfql.common.flow import flow_matching_loss
+from sb3_cfql.common.offline_algorithm import OfflineAlgorithm
+from sb3_cfql.common.validation import check_number
+from sb3_cfql.ifql.policies import CnnPolicy, IFQLPolicy, MlpPolicy, MultiInputPolicy
+from sb3_cfql.iql.iql import IQL
+
+
+class IFQL(OfflineAlgorithm):
+    """
+    Implicit Flow Q-Learning, the flow version of IDQL, as the reference agent the CFQL paper compares with.
+
+    ``learn`` trains offline from a dataset (one gradient step per timestep). The value ``V`` regresses on an
+    upper expectile of the target critic and the critic on ``r + gamma * m * V(s')`` (both as IQL); the policy is
+    a flow trained by behaviour cloning alone. It acts by sampling ``num_samples`` actions from the flow and
+    taking the one with the highest ``min_k Q_k(s, a)``. ``predict(deterministic=False)`` draws fresh noises
+    (the reference's evaluation, whose temperature the agent ignores; online exploration too);
+    ``deterministic=True`` scores the flow samples of one fixed set of noises (see
+    :class:`~sb3_cfql.ifql.policies.IFQLPolicy`).
+
+    :param policy: the policy model ("MlpPolicy", "CnnPolicy", "MultiInputPolicy" or a class)
+    :param env: the environment (used for its spaces, to find the matching OGBench dataset, and online)
+    :param dataset: offline data (see :class:`~sb3_cfql.common.offline_algorithm.OfflineAlgorithm`)
+    :param val_dataset: validation data (default: the ``-val`` file next to the dataset when it exists)
+    :param expectile: the expectile ``tau`` of the value loss (reference: 0.9)
+    :param num_samples: number N of flow samples scored by the critic when acting (reference: 32)
+    :param flow_steps: number M of Euler steps of the flow (reference: 10)
+    :param n_critics: size K of the critic ensemble (reference: 2)
+    :param learning_rate: Adam learning rate (one Adam over all networks)
+    :param batch_size: minibatch size
+    :param gamma: discount factor (reference: 0.99; 0.995 for cube-double in the benchmark files)
+    :param tau: Polyak coefficient of the target critic
+    :param frame_stack: frames stacked for image observations (reference: 3)
+    :param p_aug: probability of the random-crop augmentation per batch (reference: 0.5 for pixels)
+    :param buffer_size: size of the online replay buffer (online fine-tuning)
+    :param learning_starts: online steps collected before online training starts
+    :param train_freq: online: update the model every ``train_freq`` steps
+    :param gradient_steps: online: gradient steps per update
+    :param action_noise: online: SB3 action noise added when acting
+    :param success_timing: OGBench success timing used to relabel the dataset ("post" matches the papers)
+    :param confounder: a confounder applied to the offline observations (``docs/datasets.md``)
+    :param storage_device: where the offline frames live ("cpu" or "cuda")
+    :param check_finite: stop with ``NonFiniteLossError`` when a loss becomes NaN/inf
+    :param torch_compile: compile the loss computation with ``torch.compile`` (``True`` or a dict of arguments)
+    :param precision: "fp32" (default) or "bf16" (autocast for the matmuls)
+    :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``layer_norm``, ``actor_layer_norm``,
+        ``features_extractor_class``, ...)
+    :param stats_window_size: window size for the rollout logging (online)
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param verbose: verbosity level: 0 no output, 1 info, 2 debug
+    :param seed: seed for the pseudo random generators
+    :param device: device (cpu, cuda, ...) on which the code should be run ("auto" uses CUDA when present)
+    :param _init_setup_model: whether or not to build the network at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[Dict[str, Type[BasePolicy]]] = {
+        "MlpPolicy": MlpPolicy,
+        "CnnPolicy": CnnPolicy,
+        "MultiInputPolicy": MultiInputPolicy,
+    }
+    policy: IFQLPolicy
+    val_loss_keys: ClassVar[Tuple[str, ...]] = ("value_loss", "critic_loss", "actor_loss", "v", "q", "total_loss")
+    #: the reference evaluates with fresh noise (its temperature argument is ignored by this agent)
+    eval_deterministic: ClassVar[bool] = False
+
+    def __init__(
+        self,
+        policy: Union[str, Type[IFQLPolicy]],
+        env: Union[GymEnv, str],
+        dataset: Any = None,
+        val_dataset: Any = None,
+        expectile: float = 0.9,
+        num_samples: int = 32,
+        flow_steps: int = 10,
+        n_critics: int = 2,
+        learning_rate: Union[float, Schedule] = 3e-4,
+        batch_size: int = 256,
+        gamma: float = 0.99,
+        tau: float = 0.005,
+        frame_stack: Optional[int] = None,
+        p_aug: Optional[float] = None,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 0,
+        train_freq: Union[int, Tuple[int, str]] = 1,
+        gradient_steps: int = 1,
+        action_noise: Optional[ActionNoise] = None,
+        success_timing: str = "post",
+        confounder: Any = None,
+        storage_device: str = "cpu",
+        check_finite: bool = True,
+        torch_compile: Union[bool, Dict[str, Any]] = False,
+        precision: str = "fp32",
+        policy_kwargs: Optional[Dict[str, Any]] = None,
+        stats_window_size: int = 100,
+        tensorboard_log: Optional[str] = None,
+        verbose: int = 0,
+        seed: Optional[int] = None,
+        device: Union[th.device, str] = "auto",
+        _init_setup_model: bool = True,
+    ):
+        algo = type(self).__name__
+        check_number(algo, "expectile", expectile, low=0.0, high=1.0, low_inclusive=False, high_inclusive=False)
+        check_number(algo, "num_samples", num_samples, low=1, integer=True)
+        check_number(algo, "flow_steps", flow_steps, low=1, integer=True)
+        check_number(algo, "n_critics", n_critics, low=1, integer=True)
+        super().__init__(**self.base_arguments(locals()))
+        self.expectile = float(expectile)
+        self.num_samples = num_samples
+        self.flow_steps = flow_steps
+        self.n_critics = n_critics
+        if _init_setup_model:
+            self._setup_model()
+
+    def _policy_build_kwargs(self) -> Dict[str, Any]:
+        return dict(n_critics=self.n_critics, num_samples=self.num_samples, flow_steps=self.flow_steps)
+
+    # -------------------------------------------------------------------------------------- losses
+    # IQL's value and critic terms, unchanged (they read ``policy.value``, ``policy.critic``, ``policy.critic_target``
+    # and ``self.expectile``, which IFQL has too).
+    expectile_loss = staticmethod(IQL.expectile_loss)
+    value_loss = IQL.value_loss
+    critic_loss = IQL.critic_loss
+
+    def draw_noises(self, actions: th.Tensor) -> Dict[str, th.Tensor]:
+        """The random numbers of one update: the flow-matching source ``x0 ~ N(0, I)`` and times ``t ~ U[0, 1)``."""
+        return dict(x0=th.randn_like(actions), t=th.rand(actions.shape[0], 1, device=actions.device, dtype=actions.dtype))
+
+    def actor_loss(
+        self, flow_features: th.Tensor, actions: th.Tensor, x0: Optional[th.Tensor] = None, t: Optional[th.Tensor] = None
+    ) -> th.Tensor:
+        """Behaviour-cloning flow matching, ``mean ||v(s, x_t, t) - (a - x0)||^2`` at ``x_t = (1 - t) x0 + t a``
+        (no Q term: the critic only selects among the flow's samples when acting)."""
+        return flow_matching_loss(partial(self.policy.flow.forward_features, flow_features), actions, x0, t)
+
+    def compute_losses(  # type: ignore[override]
+        self, batch: Any, noises: Optional[Dict[str, th.Tensor]] = None
+    ) -> Dict[str, th.Tensor]:
+        """Value, critic and flow losses from the current (pre-update) parameters; their sum is differentiated.
+
+        :param batch: the minibatch (actions in [-1, 1], ``dones = 1 - mask``)
+        :param noises: the update's random numbers (``draw_noises``); drawn here when ``None``
+        """
+        if noises is None:
+            noises = self.draw_noises(batch.actions)
+        features = self.policy.encode_all(batch.observations)
+        value_loss, v = self.value_loss(features["value"], batch)
+        critic_loss, qs = self.critic_loss(features["critic"], batch)
+        actor_loss = self.actor_loss(features["flow"], batch.actions, noises["x0"], noises["t"])
+        return dict(
+            value_loss=value_loss,
+            critic_loss=critic_loss,
+            actor_loss=actor_loss,
+            v=v.mean(),
+            q=qs.mean(),
+            total_loss=value_loss + critic_loss + actor_loss,
+        )
