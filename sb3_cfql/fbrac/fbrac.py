@@ -1,0 +1,227 @@
+"""Flow behavior-regularized actor-critic (FBRAC) on the package's offline base, as the paper's baseline.
+
+The policy is a BC flow; the Q gradient reaches it by backpropagation through all its Euler steps. Each loss
+is a named method that reads against ``docs/algorithms.md`` (FBRAC). As in the reference agent, every loss of
+an update comes from the same pre-update parameters and one Adam step updates all networks; the target critic
+is Polyak-averaged with the pre-update critic.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+from typing import Any, ClassVar, Dict, Optional, Tuple, Type, Union
+
+import torch as th
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, ReplayBufferSamples, Schedule
+
+from sb3_cfql.cfql.cfql import _is_nonnegative_number, family_default
+from sb3_cfql.common.flow import flow_matching_loss
+from sb3_cfql.common.offline_algorithm import OfflineAlgorithm
+from sb3_cfql.common.validation import check, check_choice, check_number, check_type
+from sb3_cfql.fbrac.policies import CnnPolicy, FBRACPolicy, MlpPolicy, MultiInputPolicy
+
+# BC weight alpha by task family: the reference command lines of the visual tasks (Value Flows code README;
+# visual cube-single and puzzle-4x4 have none and take the agent's default); state tasks take the same values.
+PIXEL_ALPHA = {"cube-double": 100.0, "scene": 100.0, "puzzle-3x3": 100.0}
+STATE_ALPHA = dict(PIXEL_ALPHA)
+FALLBACK_ALPHA = 10.0  # the reference agent's default
+
+
+class FBRAC(OfflineAlgorithm):
+    """
+    Flow behavior-regularized actor-critic, the flow-policy baseline of the FQL and CFQL papers: a BC flow
+    policy trained by ``alpha * L_bc - Q(s, flow(s, z))``, the Q gradient backpropagated through every Euler
+    step of the flow (and its encoder), as the reference agent the CFQL paper compares with.
+
+    ``learn`` trains offline from a dataset (one gradient step per timestep). It acts with one flow sample: a
+    fresh noise by default (the reference's evaluation; ``eval_deterministic`` is False), ``z = 0`` with
+    ``deterministic=True``.
+
+    :param policy: the policy model ("MlpPolicy", "CnnPolicy", "MultiInputPolicy" or a class)
+    :param env: the environment (used for its spaces, to find the matching OGBench dataset, and online)
+    :param dataset: offline data (see :class:`~sb3_cfql.common.offline_algorithm.OfflineAlgorithm`)
+    :param val_dataset: validation data (default: the ``-val`` file next to the dataset when it exists)
+    :param alpha: weight of the BC flow-matching term in the actor loss (not of the Q term); "auto" takes the
+        reference value for the OGBench task family (100 for cube-double, scene and puzzle-3x3), 10 otherwise
+        (the agent's default)
+    :param n_critics: size K of the critic ensemble (reference: 2)
+    :param flow_steps: number M of Euler steps of the flow policy (reference: 10)
+    :param q_agg: aggregation of the target critic ensemble in the TD target, "mean" (reference) or "min"
+    :param normalize_q_loss: multiply the actor's Q term by ``stopgrad(1 / mean|q|)`` (reference: False)
+    :param learning_rate: Adam learning rate (one Adam over all networks)
+    :param batch_size: minibatch size
+    :param gamma: discount factor
+    :param tau: Polyak coefficient of the target critic
+    :param frame_stack: frames stacked for image observations (reference: 3)
+    :param p_aug: probability of the random-crop augmentation per batch (reference: 0.5 for pixels)
+    :param buffer_size: size of the online replay buffer (online fine-tuning)
+    :param learning_starts: online steps collected before online training starts
+    :param train_freq: online: update the model every ``train_freq`` steps
+    :param gradient_steps: online: gradient steps per update
+    :param action_noise: online: SB3 action noise added when acting
+    :param success_timing: OGBench success timing used to relabel the dataset ("post" matches the papers)
+    :param confounder: a confounder applied to the offline observations (``docs/datasets.md``)
+    :param storage_device: where the offline frames live ("cpu" or "cuda")
+    :param check_finite: stop with ``NonFiniteLossError`` when a loss becomes NaN/inf
+    :param torch_compile: compile the loss computation with ``torch.compile`` (``True`` or a dict of arguments)
+    :param precision: "fp32" (default) or "bf16" (autocast for the matmuls)
+    :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...)
+    :param stats_window_size: window size for the rollout logging (online)
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param verbose: verbosity level: 0 no output, 1 info, 2 debug
+    :param seed: seed for the pseudo random generators
+    :param device: device (cpu, cuda, ...) on which the code should be run ("auto" uses CUDA when present)
+    :param _init_setup_model: whether or not to build the network at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[Dict[str, Type[BasePolicy]]] = {
+        "MlpPolicy": MlpPolicy,
+        "CnnPolicy": CnnPolicy,
+        "MultiInputPolicy": MultiInputPolicy,
+    }
+    policy: FBRACPolicy
+    val_loss_keys: ClassVar[Tuple[str, ...]] = ("critic_loss", "bc_flow_loss", "q", "mse", "total_loss")
+
+    def __init__(
+        self,
+        policy: Union[str, Type[FBRACPolicy]],
+        env: Union[GymEnv, str],
+        dataset: Any = None,
+        val_dataset: Any = None,
+        alpha: Union[float, str] = "auto",
+        n_critics: int = 2,
+        flow_steps: int = 10,
+        q_agg: str = "mean",
+        normalize_q_loss: bool = False,
+        learning_rate: Union[float, Schedule] = 3e-4,
+        batch_size: int = 256,
+        gamma: float = 0.99,
+        tau: float = 0.005,
+        frame_stack: Optional[int] = None,
+        p_aug: Optional[float] = None,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 0,
+        train_freq: Union[int, Tuple[int, str]] = 1,
+        gradient_steps: int = 1,
+        action_noise: Optional[ActionNoise] = None,
+        success_timing: str = "post",
+        confounder: Any = None,
+        storage_device: str = "cpu",
+        check_finite: bool = True,
+        torch_compile: Union[bool, Dict[str, Any]] = False,
+        precision: str = "fp32",
+        policy_kwargs: Optional[Dict[str, Any]] = None,
+        stats_window_size: int = 100,
+        tensorboard_log: Optional[str] = None,
+        verbose: int = 0,
+        seed: Optional[int] = None,
+        device: Union[th.device, str] = "auto",
+        _init_setup_model: bool = True,
+    ):
+        algo = type(self).__name__
+        check(algo, "alpha", alpha, lambda v: v == "auto" or _is_nonnegative_number(v), "'auto' or a number >= 0")
+        check_number(algo, "n_critics", n_critics, low=1, integer=True)
+        check_number(algo, "flow_steps", flow_steps, low=1, integer=True)
+        check_choice(algo, "q_agg", q_agg, ("mean", "min"))
+        check_type(algo, "normalize_q_loss", normalize_q_loss, bool, "True or False")
+        super().__init__(**self.base_arguments(locals()))
+        self.alpha = float(family_default(self.task_name, STATE_ALPHA, PIXEL_ALPHA, FALLBACK_ALPHA) if alpha == "auto" else alpha)
+        self.n_critics = n_critics
+        self.flow_steps = flow_steps
+        self.q_agg = q_agg
+        self.normalize_q_loss = normalize_q_loss
+        if _init_setup_model:
+            self._setup_model()
+
+    def _policy_build_kwargs(self) -> Dict[str, Any]:
+        return dict(n_critics=self.n_critics, flow_steps=self.flow_steps)
+
+    def draw_noises(self, actions: th.Tensor) -> Dict[str, th.Tensor]:
+        """The random numbers of one update, drawn in a fixed order: the flow's noise at ``s'`` (critic target),
+        the flow-matching source ``x0`` and times ``t``, and the flow's noise at ``s`` (actor's Q term)."""
+        return dict(
+            next=th.randn_like(actions),
+            x0=th.randn_like(actions),
+            t=th.rand(actions.shape[0], 1, device=actions.device, dtype=actions.dtype),
+            actor=th.randn_like(actions),
+        )
+
+    # -------------------------------------------------------------------------------------- losses
+    def critic_loss(
+        self, critic_features: th.Tensor, batch: ReplayBufferSamples, noise: Optional[th.Tensor] = None
+    ) -> Tuple[th.Tensor, th.Tensor]:
+        """``mean_{k,b} (Q_k(s, a) - y)^2``, ``y = r + gamma * m * agg_k Qtarget_k(s', a')``, ``a' = flow(s', z')``
+        from the current velocity field, no gradient (``agg`` = ``q_agg``); and ``Q_k(s, a)``, ``(K, B)``."""
+        with th.no_grad():
+            if noise is None:
+                noise = th.randn_like(batch.actions)
+            next_actions = self.policy.flow_actions(batch.next_observations, noise)
+            next_qs = self.policy.critic_target(batch.next_observations, next_actions).float()  # (K, B)
+            next_q = next_qs.min(dim=0).values if self.q_agg == "min" else next_qs.mean(dim=0)
+            masks = 1.0 - batch.dones.squeeze(-1)
+            target = batch.rewards.squeeze(-1) + self.discount(batch) * masks * next_q
+        qs = self.policy.critic.forward_features(critic_features, batch.actions).float()  # (K, B)
+        return ((qs - target.unsqueeze(0)) ** 2).mean(), qs
+
+    def bc_flow_loss(
+        self, flow_features: th.Tensor, actions: th.Tensor, x0: Optional[th.Tensor] = None, t: Optional[th.Tensor] = None
+    ) -> th.Tensor:
+        """``L_bc = mean || v(s, x_t, t) - (a - x0) ||^2``, ``x_t = (1 - t) x0 + t a``, ``x0 ~ N(0, I)``, ``t ~ U[0, 1)``."""
+        return flow_matching_loss(partial(self.policy.flow.forward_features, flow_features), actions, x0, t)
+
+    def policy_q(self, flow_features: th.Tensor, critic_features: th.Tensor, noise: th.Tensor) -> Tuple[th.Tensor, th.Tensor]:
+        """``q = mean_k Q_k(s, flow(s, z))`` and the actions ``flow(s, z)``.
+
+        The actions keep their graph through every Euler step down to the velocity field and its encoder; the
+        critic is frozen (its parameters and its encoder's output detached), so ``dQ/da`` reaches the flow and
+        nothing of this term reaches the critic."""
+        actions = self.policy.flow_actions_from_features(flow_features, noise)
+        qs = self.policy.critic.forward_features(critic_features.detach(), actions, detach_params=True).float()
+        return qs.mean(dim=0), actions
+
+    def q_loss(self, q: th.Tensor) -> th.Tensor:
+        """``-mean(q)``, times ``stopgrad(1 / mean|q|)`` when ``normalize_q_loss``."""
+        loss = -q.mean()
+        if self.normalize_q_loss:
+            loss = loss / q.abs().mean().detach()
+        return loss
+
+    def actor_loss(self, bc_flow_loss: th.Tensor, q_loss: th.Tensor) -> th.Tensor:
+        """``alpha * L_bc + L_q``: ``alpha`` weights the BC term, not the Q term."""
+        return self.alpha * bc_flow_loss + q_loss
+
+    def compute_losses(  # type: ignore[override]
+        self, batch: ReplayBufferSamples, noises: Optional[Dict[str, th.Tensor]] = None
+    ) -> Dict[str, th.Tensor]:
+        """Critic and actor losses from the current (pre-update) parameters; their sum is differentiated.
+
+        :param batch: the minibatch (actions in [-1, 1], ``dones = 1 - mask``)
+        :param noises: the update's random numbers (``draw_noises``); drawn here when ``None``
+        """
+        if noises is None:
+            noises = self.draw_noises(batch.actions)
+        policy = self.policy
+        obs = batch.observations
+        if policy.share_features_extractor:
+            critic_features = flow_features = policy.critic.encode(obs)
+        else:
+            critic_features = policy.critic.encode(obs)
+            flow_features = policy.flow.encode(obs)
+        critic_loss, qs = self.critic_loss(critic_features, batch, noises["next"])
+        bc_flow_loss = self.bc_flow_loss(flow_features, batch.actions, noises["x0"], noises["t"])
+        q, actions = self.policy_q(flow_features, critic_features, noises["actor"])
+        q_loss = self.q_loss(q)
+        actor_loss = self.actor_loss(bc_flow_loss, q_loss)
+        return dict(
+            critic_loss=critic_loss,
+            bc_flow_loss=bc_flow_loss,
+            q_loss=q_loss,
+            actor_loss=actor_loss,
+            q=qs.mean(),
+            policy_q=q.mean(),
+            # The reference logs the error of another flow sample; this one (same distribution) costs nothing.
+            mse=((actions.detach() - batch.actions) ** 2).mean(),
+            total_loss=critic_loss + actor_loss,
+        )
