@@ -37,7 +37,7 @@ def test_batched_discriminator_pass_equals_two_separate_passes():
     batch = make_batch()
     feats = model.policy.discriminator.encode(batch.observations)
     flow_actions, actor_actions = th.rand(B, 2) * 2 - 1, th.randn(B, 2)
-    pos, neg = model.discriminator_logits(feats, flow_actions, actor_actions)
+    pos, neg = model.discriminator_logits(model.policy.discriminator, feats, flow_actions, actor_actions)
     disc = model.policy.discriminator
     assert th.allclose(pos, disc.forward_features(feats, flow_actions).squeeze(-1), atol=1e-6)
     assert th.allclose(neg, disc.forward_features(feats, actor_actions).squeeze(-1), atol=1e-6)

@@ -9,18 +9,17 @@ the update step, compilation and saving come from :class:`~sb3_cfql.common.offli
 
 from __future__ import annotations
 
-import contextlib
 import math
 from functools import partial
-from typing import Any, ClassVar, Dict, Iterator, Optional, Tuple, Type, Union
+from typing import Any, ClassVar, Dict, Optional, Tuple, Type, Union
 
 import torch as th
-import torch.nn.functional as F
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, ReplayBufferSamples, Schedule
 
 from sb3_cfql.cfql.policies import CFQLPolicy, CnnPolicy, MlpPolicy, MultiInputPolicy
+from sb3_cfql.common.causal import CausalObjective
 from sb3_cfql.common.flow import flow_matching_loss
 from sb3_cfql.common.offline_algorithm import (  # noqa: F401  (re-exported: importable from here as before)
     PRECISIONS,
@@ -37,7 +36,7 @@ PIXEL_ALPHA = {"cube-single": 300.0, "cube-double": 100.0, "scene": 100.0, "puzz
 FALLBACK_ALPHA = 10.0  # the FQL agent's own default
 
 #: The online objectives accepted by :meth:`CFQL.learn_online` (FQL: "fql" only).
-ONLINE_OBJECTIVES = ("fql", "causal", "balanced")
+ONLINE_OBJECTIVES = ("fql", "causal", "balanced")  # == CFQL.causal_online_objectives()
 
 
 def family_default(task_name: Optional[str], state_table: Dict[str, Any], pixel_table: Dict[str, Any], fallback: Any) -> Any:
@@ -60,7 +59,7 @@ def default_alpha(task_name: Optional[str]) -> float:
     return family_default(task_name, STATE_ALPHA, PIXEL_ALPHA, FALLBACK_ALPHA)
 
 
-class CFQL(OfflineAlgorithm):
+class CFQL(CausalObjective, OfflineAlgorithm):
     """
     Causal Flow Q-Learning (Li, Zhang & Bareinboim, ICML 2026), built on Flow Q-Learning (Park et al., 2025).
 
@@ -126,6 +125,7 @@ class CFQL(OfflineAlgorithm):
         "MultiInputPolicy": MultiInputPolicy,
     }
     policy: CFQLPolicy
+    plain_objective: ClassVar[str] = "fql"
     online_objectives: ClassVar[Tuple[str, ...]] = ONLINE_OBJECTIVES
     val_loss_keys: ClassVar[Tuple[str, ...]] = ("critic_loss", "bc_flow_loss", "distill_loss", "disc_loss", "q", "total_loss")
 
@@ -174,20 +174,13 @@ class CFQL(OfflineAlgorithm):
         check_number(algo, "n_critics", n_critics, low=1, integer=True)
         check_number(algo, "flow_steps", flow_steps, low=1, integer=True)
         check_choice(algo, "q_agg", q_agg, ("mean", "min"))
-        check_number(algo, "disc_coef", disc_coef, low=0.0)
-        check_type(algo, "disc_decay", disc_decay, bool, "True or False")
-        check_number(algo, "disc_decay_steps", disc_decay_steps, low=1, integer=True, allow_none=True)
-        check_type(algo, "causal", causal, bool, "True or False")
         check_type(algo, "normalize_q_loss", normalize_q_loss, bool, "True or False")
         super().__init__(**self.base_arguments(locals()))
         self.alpha = float(default_alpha(self.task_name) if alpha == "auto" else alpha)
         self.n_critics = n_critics
         self.flow_steps = flow_steps
         self.q_agg = q_agg
-        self.disc_coef = disc_coef
-        self.disc_decay = disc_decay
-        self.disc_decay_steps = disc_decay_steps
-        self.causal = causal
+        self._init_causal(causal, disc_coef, disc_decay, disc_decay_steps)
         self.normalize_q_loss = normalize_q_loss
         if _init_setup_model:
             self._setup_model()
@@ -196,23 +189,7 @@ class CFQL(OfflineAlgorithm):
     def _policy_build_kwargs(self) -> Dict[str, Any]:
         return dict(n_critics=self.n_critics, causal=self.causal)
 
-    def _on_learn_start(self, total_timesteps: int) -> None:
-        if self.disc_decay_steps is None:
-            self.disc_decay_steps = total_timesteps - self.num_timesteps
-
     # -------------------------------------------------------------------------------------- losses
-    def step_inputs(self) -> Dict[str, Any]:
-        """The discriminator coefficient of this step on its schedule [8]."""
-        return dict(disc_coef=self.disc_coef_at(self.offline_steps))
-
-    def disc_coef_at(self, offline_step: int) -> float:
-        """Discriminator coefficient ``c_t`` [8]."""
-        if not self.disc_decay:
-            return float(self.disc_coef)
-        total = self.disc_decay_steps or 1
-        progress = min(offline_step / total, 1.0)
-        return max(1.0, self.disc_coef * math.exp(-2.0 * progress))
-
     def draw_noises(self, actions: th.Tensor) -> Dict[str, th.Tensor]:
         """The random numbers of one update, drawn in a fixed order: the noise of the next actions [1],
         the flow-matching source ``x0`` and times ``t`` [2], and the noise shared by the flow target and
@@ -249,36 +226,6 @@ class CFQL(OfflineAlgorithm):
         """One-step policy output (unclipped) against the clipped flow actions for the same noise [4]."""
         return ((actor_actions - flow_actions) ** 2).mean()
 
-    def discriminator_logits(
-        self, features: th.Tensor, flow_actions: th.Tensor, actor_actions: th.Tensor
-    ) -> Tuple[th.Tensor, th.Tensor]:
-        """Logits of ``D`` on the flow actions (positives) and on ``stopgrad(mu(s, z))`` (negatives) [5]."""
-        disc = self.policy.discriminator
-        assert disc is not None, "the discriminator exists only when causal=True"
-        # Both sets in one forward pass of 2B rows (same parameters, larger matmuls, half the calls).
-        n = flow_actions.shape[0]
-        logits = disc.forward_features(
-            th.cat([features, features]), th.cat([flow_actions, actor_actions.detach()])
-        ).squeeze(-1).float()
-        return logits[:n], logits[n:]
-
-    @staticmethod
-    def disc_loss(pos_logits: th.Tensor, neg_logits: th.Tensor) -> th.Tensor:
-        """Binary cross-entropy on logits, flow actions labelled 1, one-step actions 0, averaged over both sets [5]."""
-        logits = th.cat([pos_logits, neg_logits])
-        labels = th.cat([th.ones_like(pos_logits), th.zeros_like(neg_logits)])
-        return F.binary_cross_entropy_with_logits(logits, labels)
-
-    @staticmethod
-    def factual_weight(neg_logits: th.Tensor) -> th.Tensor:
-        """``w = stopgrad(sigmoid(D(s, mu(s, z))))``: how much the policy's action looks like the data's [6]."""
-        return th.sigmoid(neg_logits).detach()
-
-    @staticmethod
-    def causal_q(qs: th.Tensor, weight: th.Tensor) -> th.Tensor:
-        """``w * mean_k Q_k + (1 - w) * min_k Q_k`` (the paper's approximate causal Q objective) [6]."""
-        return weight * qs.mean(dim=0) + (1.0 - weight) * qs.min(dim=0).values
-
     def q_loss(self, q: th.Tensor) -> th.Tensor:
         """``-mean(q)``, optionally scaled by ``stopgrad(1 / mean|q|)`` [6]."""
         loss = -q.mean()
@@ -306,7 +253,7 @@ class CFQL(OfflineAlgorithm):
         if noises is None:
             noises = self.draw_noises(batch.actions)
         obs = batch.observations
-        use_causal = self.causal and policy.discriminator is not None
+        use_causal = self.uses_causal
         if causal_mask is not None and not use_causal:
             causal_mask = None
 
@@ -332,30 +279,15 @@ class CFQL(OfflineAlgorithm):
         # [6] The critic is frozen for the actor's Q term but stays in the graph so mu gets dQ/da.
         policy_actions = actor_actions.clamp(-1.0, 1.0)
         qs = policy.critic.forward_features(critic_features.detach(), policy_actions, detach_params=True).float()
-        mean_q = qs.mean(dim=0)
         losses: Dict[str, th.Tensor] = {}
         if use_causal:
-            pos_logits, neg_logits = self.discriminator_logits(disc_features, flow_actions, actor_actions)
-            weight = self.factual_weight(neg_logits)
-            causal_q = self.causal_q(qs, weight)
-            if causal_mask is None:
-                q = causal_q
-                disc_loss = self.disc_loss(pos_logits, neg_logits)
-                losses["factual_weight"] = weight.mean()
-            else:
-                sel = causal_mask > 0.5
-                q = th.where(sel, causal_q, mean_q)
-                # Only the causal rows train the discriminator (an empty selection gives a zero loss).
-                n_sel = sel.sum().clamp(min=1)
-                logits = th.cat([pos_logits, neg_logits])
-                labels = th.cat([th.ones_like(pos_logits), th.zeros_like(neg_logits)])
-                bce = F.binary_cross_entropy_with_logits(logits, labels, reduction="none")
-                disc_loss = (bce * th.cat([sel, sel]).to(bce.dtype)).sum() / (2 * n_sel)
-                losses["factual_weight"] = (weight * sel).sum() / n_sel
-            losses["disc_loss"] = disc_loss
-            losses["disc_accuracy"] = 0.5 * ((pos_logits > 0).float().mean() + (neg_logits < 0).float().mean())
+            # [5, 6] The shared causal part: BC flow actions against the one-step policy's.
+            q, causal_losses = self.causal_objective(
+                policy.discriminator, disc_features, flow_actions, actor_actions, qs, causal_mask
+            )
+            losses.update(causal_losses)
         else:
-            q = mean_q
+            q = qs.mean(dim=0)
         q_loss = self.q_loss(q)
 
         total = critic_loss + bc_flow_loss + self.alpha * distill_loss + q_loss
@@ -371,40 +303,6 @@ class CFQL(OfflineAlgorithm):
             total_loss=total,
         )
         return losses
-
-    # ------------------------------------------------------------------------------------- online
-    def _check_objective(self, objective: Optional[str]) -> str:
-        if objective is None:
-            objective = self.online_objective or "fql"
-        if objective not in ONLINE_OBJECTIVES:
-            raise ValueError(f"unknown online objective {objective!r}; expected one of {', '.join(map(repr, ONLINE_OBJECTIVES))}")
-        if objective in ("causal", "balanced") and not (self.causal and self.policy.discriminator is not None):
-            raise ValueError(
-                f"objective {objective!r} needs the CFQL objective (causal=True, with a discriminator); "
-                "this model is FQL: use objective='fql'"
-            )
-        return objective
-
-    @contextlib.contextmanager
-    def _objective_scope(self, objective: str) -> Iterator[None]:
-        """Within the scope, ``compute_losses`` follows ``objective`` ("fql": no discriminator, mean Q)."""
-        if objective != "fql":
-            yield
-            return
-        causal = self.causal
-        self.causal = False
-        try:
-            yield
-        finally:
-            self.causal = causal
-
-    def sample_online_batch(self, objective: str, batch_size: int) -> Tuple[Any, Dict[str, Any]]:
-        """Balanced: half offline rows with CFQL's objective, half online rows with FQL's (``causal_mask``);
-        otherwise a batch from the union of the offline and online data."""
-        if objective == "balanced":
-            batch, mask = self.sample_balanced(batch_size)
-            return batch, dict(causal_mask=mask)
-        return self.sample_union(batch_size), {}
 
 
 class FQL(CFQL):

@@ -23,6 +23,7 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 
+from sb3_cfql.common.causal import make_discriminator
 from sb3_cfql.common.flow import euler_integrate
 from sb3_cfql.common.networks import MLP, EnsembleMLP
 from sb3_cfql.common.policies import (  # noqa: F401  (EncodedNet, CriticEnsemble: importable from here as before)
@@ -128,13 +129,7 @@ class CFQLPolicy(OfflinePolicy):
         )
         self.discriminator: Optional[EncodedNet] = None
         if self.causal:
-            enc = self.make_encoder()
-            self.discriminator = EncodedNet(
-                enc,
-                MLP(enc.features_dim + act, arch["discriminator"], 1, layer_norm=self.discriminator_layer_norm),
-                obs_space,
-                scale,
-            )
+            self.discriminator = make_discriminator(self, arch["discriminator"], self.discriminator_layer_norm)
         # The target critic copies the critic with its encoder (a shared encoder is copied too).
         self.critic_target = self.make_target(self.critic)
         self.make_optimizer(lr_schedule)
