@@ -1,0 +1,324 @@
+"""Implicit Quantile Networks (IQN; Dabney et al., 2018) with a BC flow actor, on the package's offline base,
+as the paper's baseline.
+
+Each loss is a named method that reads against ``docs/algorithms.md`` (IQN). As in the reference agent,
+every loss of an update comes from the same pre-update parameters and one Adam step updates all networks;
+the target critic is Polyak-averaged with the pre-update critic. The critic's next actions come from the
+rejection-sampling policy ``pi_RS`` (the best of ``num_samples`` BC flow actions under the online critic),
+which is also the policy that acts.
+"""
+
+from __future__ import annotations
+
+import pathlib
+from functools import partial
+from typing import Any, ClassVar, Dict, Optional, Tuple, Type, Union
+
+import torch as th
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, ReplayBufferSamples, Schedule
+
+from sb3_cfql.cfql.cfql import family_default
+from sb3_cfql.common.flow import flow_matching_loss
+from sb3_cfql.common.offline_algorithm import OfflineAlgorithm
+from sb3_cfql.common.validation import HyperparameterError, check, check_choice, check_number, check_type
+from sb3_cfql.iqn.policies import CnnPolicy, IQNPolicy, MlpPolicy, MultiInputPolicy
+
+# Huber threshold kappa by task family: the Value Flows README's commands (visual: scene 0.95, puzzle-3x3 0.8;
+# state: puzzle-3x3 0.8, puzzle-4x4 0.95, scene 0.95); every other task takes the agent's default, 0.9.
+PIXEL_KAPPA = {"scene": 0.95, "puzzle-3x3": 0.8}
+STATE_KAPPA = {"scene": 0.95, "puzzle-3x3": 0.8, "puzzle-4x4": 0.95}
+FALLBACK_KAPPA = 0.9
+
+#: Arguments of IQN that build or drive the policy's networks (passed to the policy, never via policy_kwargs).
+POLICY_ARGUMENTS = (
+    "n_critics",
+    "critic_layer_norm",
+    "actor_layer_norm",
+    "num_cosines",
+    "embedding_dim",
+    "num_samples",
+    "num_quantiles",
+    "flow_steps",
+    "quantile_agg",
+    "clip_flow_actions",
+)
+
+
+def _positive_or_auto(value: Any) -> bool:
+    return value == "auto" or (isinstance(value, (int, float)) and not isinstance(value, bool) and float(value) > 0)
+
+
+
+class IQN(OfflineAlgorithm):
+    """
+    Implicit Quantile Networks (Dabney et al., 2018) with a BC flow actor and rejection sampling, as the
+    reference agent the CFQL paper compares with.
+
+    ``learn`` trains offline from a dataset (one gradient step per timestep). The critic ``Z_k(s, a, tau)``
+    regresses, with the quantile Huber loss, on ``r + gamma * m * agg_k Zbar_k(s', pi_RS(s'), tau')``; the flow
+    ``v(s, x, t)`` is trained by flow matching on the dataset's actions (behaviour cloning) and nothing else.
+    It acts with ``pi_RS``: the best of ``num_samples`` flow actions, scored by the mean over ``num_quantiles``
+    random taus of the aggregated quantiles (fresh noises and taus: the reference's evaluation);
+    ``predict(deterministic=True)`` uses one fixed set of candidate noises and the quantile midpoints instead.
+
+    :param policy: the policy model ("MlpPolicy", "CnnPolicy", "MultiInputPolicy" or a class)
+    :param env: the environment (used for its spaces, to find the matching OGBench dataset, and online)
+    :param dataset: offline data (see :class:`~sb3_cfql.common.offline_algorithm.OfflineAlgorithm`)
+    :param val_dataset: validation data (default: the ``-val`` file next to the dataset when it exists)
+    :param kappa: the Huber threshold kappa of the quantile loss (not an expectile); "auto" takes the reference
+        command's value for the OGBench task family (0.95 for scene, 0.8 for puzzle-3x3, 0.95 for state
+        puzzle-4x4), 0.9 (the agent's default) otherwise
+    :param quantile_agg: how the members' quantiles are aggregated, in the TD target and in ``pi_RS``:
+        "mean" (reference) or "min"
+    :param num_quantiles: taus per sample in the critic loss (N for ``tau``, N for ``tau'``) and per candidate
+        in ``pi_RS`` (reference: 16)
+    :param num_samples: flow actions per state of ``pi_RS`` (reference: 16)
+    :param flow_steps: Euler steps of the BC flow (reference: 10)
+    :param clip_flow_actions: clip the flow's actions to [-1, 1] after every Euler step (reference: True);
+        else only at the end
+    :param n_critics: size K of the critic ensemble (reference: 2)
+    :param num_cosines: cosines of the tau embedding ``cos(pi i tau)``, i = 1..num_cosines (reference: 64)
+    :param embedding_dim: width of the critic's state-action and tau embeddings (reference: 512)
+    :param critic_layer_norm: LayerNorm in the critic's member MLPs (reference: True)
+    :param actor_layer_norm: LayerNorm in the BC flow (reference: True)
+    :param learning_rate: Adam learning rate (one Adam over all networks)
+    :param batch_size: minibatch size
+    :param gamma: discount factor
+    :param tau: Polyak coefficient of the target critic
+    :param frame_stack: frames stacked for image observations (reference: 3)
+    :param p_aug: probability of the random-crop augmentation per batch (reference: 0.5 for pixels)
+    :param buffer_size: size of the online replay buffer (online fine-tuning)
+    :param learning_starts: online steps collected before online training starts
+    :param train_freq: online: update the model every ``train_freq`` steps
+    :param gradient_steps: online: gradient steps per update
+    :param action_noise: online: SB3 action noise added when acting
+    :param success_timing: OGBench success timing used to relabel the dataset ("post" matches the papers)
+    :param confounder: a confounder applied to the offline observations (``docs/datasets.md``)
+    :param storage_device: where the offline frames live ("cpu" or "cuda")
+    :param check_finite: stop with ``NonFiniteLossError`` when a loss becomes NaN/inf
+    :param torch_compile: compile the loss computation with ``torch.compile`` (``True`` or a dict of arguments)
+    :param precision: "fp32" (default) or "bf16" (autocast for the matmuls)
+    :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...);
+        the network arguments above are IQN's own and may not be repeated here
+    :param stats_window_size: window size for the rollout logging (online)
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param verbose: verbosity level: 0 no output, 1 info, 2 debug
+    :param seed: seed for the pseudo random generators
+    :param device: device (cpu, cuda, ...) on which the code should be run ("auto" uses CUDA when present)
+    :param _init_setup_model: whether or not to build the network at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[Dict[str, Type[BasePolicy]]] = {
+        "MlpPolicy": MlpPolicy,
+        "CnnPolicy": CnnPolicy,
+        "MultiInputPolicy": MultiInputPolicy,
+    }
+    policy: IQNPolicy
+    val_loss_keys: ClassVar[Tuple[str, ...]] = ("critic_loss", "actor_loss", "q", "total_loss")
+    #: the reference evaluates with fresh noises and taus (its temperature is ignored)
+    eval_deterministic: ClassVar[bool] = False
+
+    def __init__(
+        self,
+        policy: Union[str, Type[IQNPolicy]],
+        env: Union[GymEnv, str],
+        dataset: Any = None,
+        val_dataset: Any = None,
+        kappa: Union[float, str] = "auto",
+        quantile_agg: str = "mean",
+        num_quantiles: int = 16,
+        num_samples: int = 16,
+        flow_steps: int = 10,
+        clip_flow_actions: bool = True,
+        n_critics: int = 2,
+        num_cosines: int = 64,
+        embedding_dim: int = 512,
+        critic_layer_norm: bool = True,
+        actor_layer_norm: bool = True,
+        learning_rate: Union[float, Schedule] = 3e-4,
+        batch_size: int = 256,
+        gamma: float = 0.99,
+        tau: float = 0.005,
+        frame_stack: Optional[int] = None,
+        p_aug: Optional[float] = None,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 0,
+        train_freq: Union[int, Tuple[int, str]] = 1,
+        gradient_steps: int = 1,
+        action_noise: Optional[ActionNoise] = None,
+        success_timing: str = "post",
+        confounder: Any = None,
+        storage_device: str = "cpu",
+        check_finite: bool = True,
+        torch_compile: Union[bool, Dict[str, Any]] = False,
+        precision: str = "fp32",
+        policy_kwargs: Optional[Dict[str, Any]] = None,
+        stats_window_size: int = 100,
+        tensorboard_log: Optional[str] = None,
+        verbose: int = 0,
+        seed: Optional[int] = None,
+        device: Union[th.device, str] = "auto",
+        _init_setup_model: bool = True,
+    ):
+        algo = type(self).__name__
+        check(algo, "kappa", kappa, _positive_or_auto, "'auto' or a number > 0")
+        check_choice(algo, "quantile_agg", quantile_agg, ("mean", "min"))
+        for name, value in (("num_quantiles", num_quantiles), ("num_samples", num_samples), ("flow_steps", flow_steps),
+                            ("n_critics", n_critics), ("num_cosines", num_cosines), ("embedding_dim", embedding_dim)):
+            check_number(algo, name, value, low=1, integer=True)
+        for name, value in (("clip_flow_actions", clip_flow_actions), ("critic_layer_norm", critic_layer_norm),
+                            ("actor_layer_norm", actor_layer_norm)):
+            check_type(algo, name, value, bool, "True or False")
+        repeated = sorted(set(policy_kwargs or {}) & set(POLICY_ARGUMENTS))
+        if repeated:
+            raise HyperparameterError(f"{algo}: pass {', '.join(repeated)} to {algo} itself, not in policy_kwargs")
+        super().__init__(**self.base_arguments(locals()))
+        self.kappa = float(family_default(self.task_name, STATE_KAPPA, PIXEL_KAPPA, FALLBACK_KAPPA) if kappa == "auto" else kappa)
+        self.quantile_agg = quantile_agg
+        self.num_quantiles = int(num_quantiles)
+        self.num_samples = int(num_samples)
+        self.flow_steps = int(flow_steps)
+        self.clip_flow_actions = clip_flow_actions
+        self.n_critics = int(n_critics)
+        self.num_cosines = int(num_cosines)
+        self.embedding_dim = int(embedding_dim)
+        self.critic_layer_norm = critic_layer_norm
+        self.actor_layer_norm = actor_layer_norm
+        if _init_setup_model:
+            self._setup_model()
+
+    def _policy_build_kwargs(self) -> Dict[str, Any]:
+        return {name: getattr(self, name) for name in POLICY_ARGUMENTS}
+
+    # -------------------------------------------------------------------------------------- losses
+    def draw_noises(self, actions: th.Tensor) -> Dict[str, th.Tensor]:
+        """The random numbers of one update, in a fixed order: the critic's taus ``(B, N)``; ``pi_RS(s')``'s
+        candidate noises ``(B, S, A)`` and scoring taus ``(S, N)`` (one set shared by the batch, as the
+        reference); the target's taus ``tau'`` ``(B, N)``; the flow-matching source ``x0`` and times ``t``."""
+        b, a = actions.shape
+        s, n = self.num_samples, self.num_quantiles
+        device, dtype = actions.device, actions.dtype
+        return dict(
+            taus=th.rand(b, n, device=device, dtype=dtype),
+            rs_noise=th.randn(b, s, a, device=device, dtype=dtype),
+            rs_taus=th.rand(s, n, device=device, dtype=dtype),
+            next_taus=th.rand(b, n, device=device, dtype=dtype),
+            x0=th.randn_like(actions),
+            t=th.rand(b, 1, device=device, dtype=dtype),
+        )
+
+    @staticmethod
+    def quantile_huber_loss(td_errors: th.Tensor, taus: th.Tensor, kappa: float) -> th.Tensor:
+        """``mean_{k,b,j} sum_i |tau_i - 1(delta < 0)| H_kappa(delta) / kappa``, ``delta = delta_{k,b,i,j}``.
+
+        ``H_kappa(delta) = delta^2 / 2`` where ``|delta| <= kappa``, ``kappa (|delta| - kappa / 2)`` elsewhere.
+
+        :param td_errors: ``delta_{kbij} = y_{bj} - Z_k(s_b, a_b, tau_i)``, ``(K, B, N, N')``
+        :param taus: the online quantiles' ``tau_i``, ``(B, N)``
+        :param kappa: the Huber threshold
+        """
+        abs_td = td_errors.abs()
+        huber = th.where(abs_td <= kappa, 0.5 * td_errors**2, kappa * (abs_td - 0.5 * kappa))
+        weight = (taus.unsqueeze(-1) - (td_errors < 0).to(td_errors.dtype)).abs()
+        return (weight * huber / kappa).sum(dim=-2).mean()
+
+    def next_actions(self, next_obs: Any, noises: th.Tensor, taus: th.Tensor) -> th.Tensor:
+        """``a' = pi_RS(s')`` with the ONLINE critic and flow (the reference's ``sample_actions``), no gradient."""
+        return self.policy.rejection_sample(next_obs, noises, taus)
+
+    def critic_loss(
+        self,
+        critic_features: th.Tensor,
+        batch: ReplayBufferSamples,
+        taus: Optional[th.Tensor] = None,
+        next_taus: Optional[th.Tensor] = None,
+        rs_noise: Optional[th.Tensor] = None,
+        rs_taus: Optional[th.Tensor] = None,
+    ) -> Tuple[th.Tensor, th.Tensor]:
+        """Quantile regression of ``Z_k(s, a, tau_i)`` on ``y_j = r + gamma * m * agg_k Zbar_k(s', pi_RS(s'), tau'_j)``
+        (:meth:`quantile_huber_loss`); and the quantiles ``(K, B, N)``.
+
+        :param critic_features: ``enc(s)`` of the critic, ``(B, F)``
+        :param batch: the minibatch (``dones = 1 - mask``)
+        :param taus: ``tau_i``, ``(B, N)``
+        :param next_taus: ``tau'_j``, ``(B, N)``
+        :param rs_noise: the noises of ``pi_RS(s')``'s candidates, ``(B, S, A)``
+        :param rs_taus: the scoring taus of ``pi_RS(s')``, ``(S, N)``
+        (random numbers left ``None`` are drawn here)
+        """
+        if taus is None or next_taus is None or rs_noise is None or rs_taus is None:
+            drawn = self.draw_noises(batch.actions)
+            taus = drawn["taus"] if taus is None else taus
+            next_taus = drawn["next_taus"] if next_taus is None else next_taus
+            rs_noise = drawn["rs_noise"] if rs_noise is None else rs_noise
+            rs_taus = drawn["rs_taus"] if rs_taus is None else rs_taus
+        with th.no_grad():
+            next_actions = self.next_actions(batch.next_observations, rs_noise, rs_taus)
+            next_quantiles = self.policy.critic_target(batch.next_observations, next_actions, next_taus).float()  # (K, B, N')
+            theta = self.policy.aggregate(next_quantiles)  # (B, N')
+            masks = 1.0 - batch.dones.reshape(-1)
+            discount = self.discount(batch)
+            discount = discount.unsqueeze(-1) if isinstance(discount, th.Tensor) else discount
+            target = batch.rewards.reshape(-1, 1) + discount * masks.unsqueeze(-1) * theta  # (B, N')
+        quantiles = self.policy.critic.forward_features(critic_features, batch.actions, taus).float()  # (K, B, N)
+        td_errors = target[None, :, None, :] - quantiles.unsqueeze(-1)  # (K, B, N, N')
+        return self.quantile_huber_loss(td_errors, taus, self.kappa), quantiles
+
+    def bc_flow_loss(
+        self, flow_features: th.Tensor, actions: th.Tensor, x0: Optional[th.Tensor] = None, t: Optional[th.Tensor] = None
+    ) -> th.Tensor:
+        """The actor loss, flow matching only: ``mean || v(s, x_t, t) - (a - x0) ||^2``, ``x_t = (1 - t) x0 + t a``."""
+        return flow_matching_loss(partial(self.policy.flow.forward_features, flow_features), actions, x0, t)
+
+    def compute_losses(  # type: ignore[override]
+        self, batch: ReplayBufferSamples, noises: Optional[Dict[str, th.Tensor]] = None
+    ) -> Dict[str, th.Tensor]:
+        """Critic and BC flow losses from the current (pre-update) parameters; their sum is differentiated.
+
+        :param batch: the minibatch (actions in [-1, 1], ``dones = 1 - mask``)
+        :param noises: the update's random numbers (``draw_noises``); drawn here when ``None``
+        """
+        if noises is None:
+            noises = self.draw_noises(batch.actions)
+        policy = self.policy
+        obs = batch.observations
+        critic_features = policy.critic.encode(obs)
+        flow_features = critic_features if policy.share_features_extractor else policy.flow.encode(obs)
+        critic_loss, quantiles = self.critic_loss(
+            critic_features, batch, noises["taus"], noises["next_taus"], noises["rs_noise"], noises["rs_taus"]
+        )
+        actor_loss = self.bc_flow_loss(flow_features, batch.actions, noises["x0"], noises["t"])
+        q = quantiles.detach().mean(dim=-1)  # (K, B): the mean over the taus, as the reference logs it
+        return dict(
+            critic_loss=critic_loss,
+            actor_loss=actor_loss,
+            q=q.mean(),
+            q_max=q.max(),
+            q_min=q.min(),
+            total_loss=critic_loss + actor_loss,
+        )
+
+    # ------------------------------------------------------------------------------------- export
+    def export(self, path: Union[str, pathlib.Path], format: Optional[str] = None, noise: str = "zero", opset: int = 18) -> str:
+        """Export ``predict(deterministic=True)`` (encoders, ``pi_RS`` with its fixed candidate noises and
+        midpoint taus, rescaling to the env's bounds) to TorchScript or ONNX (``docs/deployment.md``).
+
+        The file has no noise input: a stochastic ``pi_RS`` draws ``num_samples x action_dim`` noises and
+        ``num_samples x num_quantiles`` taus per call, which the export's one noise input (of the action's size)
+        cannot carry, so ``noise="input"`` is refused rather than silently exporting something else.
+
+        :param path: output file (``.onnx``: ONNX; ``.pt``, ``.pth``, ``.ts``: TorchScript, unless ``format``)
+        :param format: "onnx", "torchscript" or None (from the suffix)
+        :param noise: "zero" (the only mode: the deterministic ``pi_RS``)
+        :param opset: ONNX opset version
+        :return: the path written
+        """
+        if noise != "zero":
+            raise ValueError(
+                f"IQN exports predict(deterministic=True) only (noise='zero'), got noise={noise!r}: its stochastic "
+                f"policy draws {self.num_samples}x{self.action_space.shape[0]} noises and {self.num_samples}x"
+                f"{self.num_quantiles} taus per state, which the export's single noise input cannot carry"
+            )
+        return super().export(path, format=format, noise=noise, opset=opset)
