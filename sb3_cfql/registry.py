@@ -11,15 +11,24 @@ from typing import Dict, Type
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from sb3_cfql.cfql.cfql import CFQL, FQL
+from sb3_cfql.fbrac.fbrac import FBRAC
+from sb3_cfql.ifql.ifql import IFQL
 from sb3_cfql.iql.iql import IQL
+from sb3_cfql.iqn.iqn import IQN
 from sb3_cfql.rebrac.rebrac import ReBRAC
+from sb3_cfql.value_flows.value_flows import ValueFlows
 
-#: name -> algorithm class, in the order of the paper's tables (IQL, ReBRAC, FBRAC, IQN, IFQL, FQL, CFQL).
+#: name -> algorithm class, in the order of the paper's tables (IQL, ReBRAC, FBRAC, IQN, IFQL, FQL, CFQL),
+#: then Value Flows and its causal version (the paper's appendix).
 ALGOS: Dict[str, Type[OffPolicyAlgorithm]] = {
     "iql": IQL,
     "rebrac": ReBRAC,
+    "fbrac": FBRAC,
+    "iqn": IQN,
+    "ifql": IFQL,
     "fql": FQL,
     "cfql": CFQL,
+    "value_flows": ValueFlows,
 }
 
 
