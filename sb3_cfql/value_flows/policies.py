@@ -227,7 +227,7 @@ class ValueFlowsPolicy(OfflinePolicy):
         :param detach_params: cut the fields' parameters from the graph (the actor's Q term: ``dQ/da`` only)
         """
         values = fields.forward_features(features, noise, th.zeros_like(noise), actions, detach_params=detach_params)
-        return self.clip_returns(noise.squeeze(-1) + values.float())
+        return self.clip_returns(noise.squeeze(-1) + values.to(noise.dtype))
 
     def flow_returns(
         self,
@@ -264,7 +264,7 @@ class ValueFlowsPolicy(OfflinePolicy):
         tangent = th.ones_like(returns)
 
         def velocity(z: th.Tensor, t: th.Tensor) -> th.Tensor:
-            return fields.forward_features(features, z, t, actions, detach_params=detach_params).unsqueeze(-1).float()
+            return fields.forward_features(features, z, t, actions, detach_params=detach_params).unsqueeze(-1).to(z.dtype)
 
         for i in range(steps):
             times = i * step
@@ -361,8 +361,9 @@ class ValueFlowsPolicy(OfflinePolicy):
 
 
 def _batch_size(obs: PyTorchObs) -> int:
+    """The batch size (not cast with ``int``: a traced export keeps it dynamic)."""
     first = next(iter(obs.values())) if isinstance(obs, dict) else obs
-    return int(first.shape[0])
+    return first.shape[0]
 
 
 MlpPolicy = ValueFlowsPolicy
