@@ -41,7 +41,6 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.preprocessing import is_image_space
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, ReplayBufferSamples, Schedule
-from stable_baselines3.common.utils import polyak_update
 
 from sb3_cfql.common.online import OnlineMixin
 from sb3_cfql.common.policies import OfflinePolicy
@@ -203,8 +202,8 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
         self.offline_buffer = None
         self.val_buffer = None
         self.online_objective: Optional[str] = None  # None while offline; see OnlineMixin
-        self._log_sums: Dict[str, th.Tensor] = {}
-        self._log_counts: Dict[str, int] = {}
+        self._log_sums: Dict[Tuple[str, ...], th.Tensor] = {}  # stacked sums per set of logged keys
+        self._log_counts: Dict[Tuple[str, ...], int] = {}
         self._log_count = 0
 
     @classmethod
@@ -385,13 +384,31 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
                     if param.grad is None:
                         param.grad = th.zeros_like(param)
         # Target update with the networks as they were before this step (a one-step lag, as the reference).
-        for online, target in self.targets_to_update():
-            polyak_update(online.parameters(), target.parameters(), self.tau)
+        self._polyak_targets()
         optimizer.step()
         for key, value in inputs.items():
             if isinstance(value, float):
-                losses[key] = th.tensor(value)
+                losses[key] = th.tensor(value, device=total.device)
         return losses
+
+    def _polyak_targets(self) -> None:
+        """``target <- (1 - tau) * target + tau * online`` for every pair of ``targets_to_update``, as SB3's
+        ``polyak_update`` computes it (``mul_`` then ``add`` with ``alpha=tau``), in two ``_foreach`` calls over all
+        the pairs' parameters instead of two operations per parameter (the same numbers, fewer dispatches)."""
+        online_params: List[th.Tensor] = []
+        target_params: List[th.Tensor] = []
+        for online, target in self.targets_to_update():
+            online_list, target_list = list(online.parameters()), list(target.parameters())
+            if len(online_list) != len(target_list):
+                raise ValueError(
+                    f"{self.algorithm_name}: a target has {len(target_list)} parameters, its network {len(online_list)}"
+                )
+            online_params += online_list
+            target_params += target_list
+        if target_params:
+            with th.no_grad():
+                th._foreach_mul_(target_params, 1 - self.tau)
+                th._foreach_add_(target_params, online_params, alpha=self.tau)
 
     def _losses(self, batch: ReplayBufferSamples, inputs: Optional[Dict[str, Any]] = None, **extras: Any) -> Dict[str, th.Tensor]:
         """``compute_losses`` through the configured precision and compilation (training and validation)."""
@@ -439,22 +456,30 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
 
     def _accumulate_logs(self, losses: Dict[str, th.Tensor]) -> None:
         """Running sums of the logged values, each with its own count (a term computed only on some updates,
-        e.g. a delayed actor's, is averaged over the updates that computed it)."""
-        for key, value in losses.items():
-            value = value.detach()
-            if key in self._log_sums:
-                self._log_sums[key] = self._log_sums[key] + value
-                self._log_counts[key] += 1
-            else:
-                self._log_sums[key] = value.clone()
-                self._log_counts[key] = 1
+        e.g. a delayed actor's, is averaged over the updates that computed it). The values of one update are
+        stacked and added as one tensor per set of keys (one addition per update instead of one per key, and
+        no host sync until the logs are recorded)."""
+        keys = tuple(losses)
+        values = th.stack([value.detach().reshape(()) for value in losses.values()])
+        if keys in self._log_sums:
+            self._log_sums[keys] = self._log_sums[keys] + values
+            self._log_counts[keys] += 1
+        else:
+            self._log_sums[keys] = values
+            self._log_counts[keys] = 1
         self._log_count += 1
 
     def _record_logs(self) -> None:
         if self._log_count == 0:
             return
-        for key, value in self._log_sums.items():
-            self.logger.record(f"train/{key}", float(value) / self._log_counts[key])
+        sums: Dict[str, float] = {}
+        counts: Dict[str, int] = {}
+        for keys, values in self._log_sums.items():
+            for key, value in zip(keys, values.tolist()):
+                sums[key] = sums.get(key, 0.0) + value
+                counts[key] = counts.get(key, 0) + self._log_counts[keys]
+        for key, value in sums.items():
+            self.logger.record(f"train/{key}", value / counts[key])
         self._log_sums, self._log_counts, self._log_count = {}, {}, 0
         self.logger.record("train/n_updates", self._n_updates)
         for key, value in self.validation_losses().items():
@@ -464,7 +489,8 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
         """``gradient_steps`` updates on offline minibatches (online: see ``OnlineMixin.train_online``)."""
         if self.online_objective is not None:
             return self.train_online(gradient_steps, batch_size)
-        self.policy.set_training_mode(True)
+        if not self.policy.training:  # (walking every module each step costs more than a small update's GEMMs)
+            self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
         for _ in range(gradient_steps):
             batch, extras = self.sample_offline_batch(batch_size)
