@@ -195,7 +195,7 @@ class IFQLPolicy(OfflinePolicy):
 
 def _batch_size(obs: PyTorchObs) -> int:
     first = next(iter(obs.values())) if isinstance(obs, dict) else obs
-    return int(first.shape[0])
+    return first.shape[0]  # not int(): an exported (traced) graph keeps the batch size dynamic
 
 
 MlpPolicy = IFQLPolicy
