@@ -320,27 +320,8 @@ def test_fine_tunes_online_with_the_base_objectives(objective, cube_npz):
 @pytest.mark.usefixtures("one_thread")
 @pytest.mark.parametrize("policy", ["CnnPolicy", "MultiInputPolicy"])
 def test_pixel_policies_train_every_encoder_save_load_and_predict_identically(policy, tmp_path):
-    """One IMPALA encoder per network (value, critic, flow) and the target's own copy, each moved by training."""
-    from sb3_cfql.common.torch_layers import ImpalaCombinedExtractor, ImpalaEncoder
-    from sb3_cfql.common.wrappers import FrameStackChannels
-    from tests.test_pixels import RandomImageEnv, random_dataset, small
+    """One IMPALA encoder per network (value, critic, flow) and the target's own copy, each moved by training;
+    the saved model acts as the trained one (the check of tests/test_baselines.py, run on IFQL)."""
+    from tests import test_baselines
 
-    proprio = 4 if policy == "MultiInputPolicy" else 0
-    env = RandomImageEnv(size=16, proprio_dim=proprio)
-    if proprio:
-        env = FrameStackChannels(env, 3, keys=["pixels"])
-    model = IFQL(policy, env, dataset=random_dataset(size=16, proprio_dim=proprio), batch_size=8, num_samples=4, policy_kwargs=small(), seed=0)
-    p = model.policy
-    nets = list(p.net_names) + list(p.target_names)
-    encoders = [getattr(p, n).encoder for n in nets]
-    assert all(isinstance(e, ImpalaCombinedExtractor if proprio else ImpalaEncoder) for e in encoders)
-    assert len({id(e) for e in encoders}) == len(nets) == 4
-    before = {n: {k: v.clone() for k, v in getattr(p, n).encoder.state_dict().items()} for n in nets}
-    model.learn(2)
-    for n in nets:
-        after = getattr(p, n).encoder.state_dict()
-        assert any(not th.equal(before[n][k], v) for k, v in after.items()), f"{n} encoder did not change"
-    model.save(tmp_path / "model.zip")
-    loaded = IFQL.load(tmp_path / "model.zip", device="cpu")
-    obs = model.env.reset()
-    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
+    test_baselines.test_pixel_policies_train_every_encoder_save_load_and_predict_identically(IFQL, policy, tmp_path)
