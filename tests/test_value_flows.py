@@ -16,6 +16,9 @@ from sb3_cfql.common.validation import HyperparameterError  # noqa: E402
 from sb3_cfql.value_flows.value_flows import ValueFlows  # noqa: E402
 from tests.test_losses import ACT, B, OBS, _BoxEnv, make_batch  # noqa: E402
 
+# One torch thread: the tests are small, and two threads on a shared 2-core machine only add contention.
+pytestmark = pytest.mark.usefixtures("one_thread")
+
 SMALL = dict(net_arch=[32, 32])
 BOUNDS = (-1.0, 0.0)  # min and max reward: returns in [-100, 0] with gamma 0.99
 
@@ -453,3 +456,140 @@ def test_unknown_online_objective_is_rejected():
     assert model.online_objectives == ("same", "balanced")
     with pytest.raises(ValueError, match="unknown online objective 'fql' for ValueFlows"):
         model._check_objective("fql")
+
+
+# ---------------------------------------------------------------------------------- Causal Value Flows
+def make_causal(**kwargs):
+    from sb3_cfql.value_flows.causal_value_flows import CausalValueFlows
+
+    return make(CausalValueFlows, **kwargs)
+
+
+def test_causal_value_flows_takes_every_causal_term_from_the_shared_part_as_cfql_does():
+    from sb3_cfql.cfql.cfql import CFQL
+    from sb3_cfql.common.causal import CausalObjective
+    from sb3_cfql.value_flows.causal_value_flows import CausalValueFlows
+
+    for name in ("causal_objective", "discriminator_logits", "disc_loss", "masked_disc_loss", "factual_weight", "causal_q",
+                 "disc_coef_at", "step_inputs", "_check_objective", "_objective_scope", "sample_online_batch"):
+        assert getattr(CausalValueFlows, name) is getattr(CausalObjective, name) is getattr(CFQL, name), name
+    assert CausalValueFlows.online_objectives == CausalValueFlows.causal_online_objectives() == ("value_flows", "causal", "balanced")
+
+
+def test_causal_off_is_value_flows_bitwise_for_the_same_seed():
+    """Same initial weights, random numbers, updates and actions: ``causal=False`` builds no discriminator and
+    draws nothing more."""
+    runs = []
+    for build in (make, lambda: make_causal(causal=False)):
+        th.manual_seed(3)
+        model = build()
+        losses = [model._update(make_batch(seed=i)) for i in range(3)]
+        th.manual_seed(4)
+        action, _ = model.predict(np.linspace(-1, 1, 5 * OBS, dtype=np.float32).reshape(5, OBS))
+        runs.append((model, losses, action))
+    (vf, vf_losses, vf_action), (cvf, cvf_losses, cvf_action) = runs
+    assert cvf.policy.discriminator is None and not cvf.uses_causal
+    for a, b in zip(vf_losses, cvf_losses):
+        assert all(th.equal(a[k], b[k]) for k in a), [k for k in a if not th.equal(a[k], b[k])]
+    vf_state, cvf_state = vf.policy.state_dict(), cvf.policy.state_dict()
+    assert vf_state.keys() == cvf_state.keys() and all(th.equal(vf_state[k], cvf_state[k]) for k in vf_state)
+    assert np.array_equal(vf_action, cvf_action)
+
+
+def test_causal_actor_value_reweights_euler_sampled_returns_by_the_discriminator():
+    """``q = w mean_k Phi_k + (1 - w) min_k Phi_k`` with ``Phi_k`` the returns of ``causal_return_steps`` Euler steps of
+    the online fields at ``a_pi``, ``w = sigmoid(D(s, a_pi))``; the discriminator is the critic's size."""
+    model = make_causal(causal_return_steps=3, n_critics=3, policy_kwargs=dict(net_arch={"critic": [24, 24], "flow": [16], "actor": [16]}))
+    p = model.policy
+    assert [m.out_features for m in p.discriminator.head.net if isinstance(m, th.nn.Linear)] == [24, 24, 1]
+    batch = make_batch()
+    noises = noises_of(model, batch)
+    feats = p.encode_all(batch.observations)
+    out = model.actor_loss(feats, batch.actions, noises)
+    z = noises["actor"]
+    with th.no_grad():
+        flow_a = p.flow_actions_from_features(p.flow.encode(batch.observations), z)
+        mu = p.actor(batch.observations, z).clamp(-1, 1)
+        phi = euler_returns(p, p.critic, p.critic.encode(batch.observations), mu, noises["actor_q"], th.ones(B, 1), 3)
+        w = th.sigmoid(p.discriminator(batch.observations, mu).squeeze(-1))
+        pos = p.discriminator(batch.observations, flow_a).squeeze(-1)
+        neg = p.discriminator(batch.observations, mu).squeeze(-1)
+    q = w * phi.mean(0) + (1 - w) * phi.min(0).values
+    assert phi.shape == (3, B)
+    assert th.allclose(out["q_loss"], -q.mean(), atol=1e-5)
+    assert th.allclose(out["factual_weight"], w.mean(), atol=1e-6)
+    bce = th.nn.functional.binary_cross_entropy_with_logits(th.cat([pos, neg]), th.cat([th.ones(B), th.zeros(B)]))
+    assert th.allclose(out["disc_loss"], bce, atol=1e-6)
+    out["q_loss"].backward()
+    # The Q term reaches the one-step policy through the Euler steps, never the fields or the discriminator.
+    assert any(q.grad is not None and q.grad.abs().sum() > 0 for q in p.actor.parameters())
+    assert all(q.grad is None for q in list(p.critic.parameters()) + list(p.discriminator.parameters()))
+
+
+def test_causal_total_adds_the_scheduled_discriminator_loss():
+    model = make_causal(disc_coef=5.0, disc_decay_steps=100)
+    batch = make_batch()
+    th.manual_seed(0)
+    losses = model._losses(batch, model.step_inputs())
+    assert th.allclose(losses["total_loss"], losses["critic_loss"] + losses["actor_loss"] + 5.0 * losses["disc_loss"])
+    model.offline_steps = 50
+    assert model.step_inputs()["disc_coef"] == pytest.approx(max(1.0, 5.0 * np.exp(-1.0)))
+
+
+@pytest.mark.parametrize("causal_in", ["actor", "actor+acting"])
+def test_causal_acting_scores_candidates_by_the_causal_value_only_when_asked(causal_in):
+    model = make_causal(causal_in=causal_in, num_samples=6)
+    p = model.policy
+    obs = th.randn(4, OBS)
+    noise, q_noise = th.randn(4, 6, ACT), th.randn(4, 6, 1)
+    with th.no_grad():
+        chosen = p.rs_actions(obs, noise, q_noise)
+        rep = obs.repeat_interleave(6, 0)
+        cands = p.flow_actions_from_features(p.flow.encode(rep), noise.reshape(24, ACT))
+        if causal_in == "actor+acting":
+            phi = p.flow_returns(p.critic, p.critic.encode(rep), cands, q_noise.reshape(24, 1))
+            w = th.sigmoid(p.discriminator(rep, cands).squeeze(-1))
+            scores = w * phi.mean(0) + (1 - w) * phi.min(0).values
+        else:
+            scores = p.q_readout(p.critic, p.critic.encode(rep), cands, q_noise.reshape(24, 1)).mean(0)
+        # The critic's next actions always take Value Flows' scores.
+        readout_best = p.rs_actions_from_features(p.encode_all(obs), noise, q_noise)
+    expected = cands.view(4, 6, ACT)[th.arange(4), scores.view(4, 6).argmax(1)]
+    assert th.equal(chosen, expected)
+    readout = p.q_readout(p.critic, p.critic.encode(rep), cands, q_noise.reshape(24, 1)).mean(0).view(4, 6)
+    assert th.equal(readout_best, cands.view(4, 6, ACT)[th.arange(4), readout.argmax(1)])
+
+
+def test_causal_value_flows_saves_loads_and_fine_tunes_online_with_the_balanced_objective(cube_file, tmp_path):
+    import sb3_cfql
+    from sb3_cfql.value_flows.causal_value_flows import CausalValueFlows
+
+    env = sb3_cfql.make_env(TASK)
+    model = CausalValueFlows("MlpPolicy", env, dataset=cube_file, seed=0, batch_size=16, num_samples=4, flow_steps=2,
+                             policy_kwargs=dict(net_arch=[16]))
+    model.learn(4)
+    assert model.disc_decay_steps == 4
+    model.save(tmp_path / "cvf.zip")
+    loaded = CausalValueFlows.load(tmp_path / "cvf.zip", env=env)
+    obs = np.stack([env.observation_space.sample() for _ in range(3)])
+    assert np.array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
+    loaded.set_dataset(cube_file)
+    loaded.learn_online(6, objective="balanced", log_interval=1)
+    assert loaded.online_objective == "balanced" and loaded.acting_extraction() == "rpg"
+    with pytest.raises(ValueError, match="needs the causal objective"):
+        make_causal(causal=False)._check_objective("causal")
+    env.close()
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        (dict(causal_in="critic"), r"CausalValueFlows: causal_in='critic' is invalid; expected one of 'actor', 'actor\+acting'"),
+        (dict(causal_return_steps=0), r"CausalValueFlows: causal_return_steps=0 is invalid"),
+        (dict(disc_coef=-1.0), r"CausalValueFlows: disc_coef=-1\.0 is invalid"),
+        (dict(ret_agg="max"), r"CausalValueFlows: ret_agg='max' is invalid"),
+    ],
+)
+def test_causal_value_flows_rejects_bad_arguments(kwargs, match):
+    with pytest.raises(HyperparameterError, match=match):
+        make_causal(**kwargs)

@@ -196,12 +196,26 @@ class ValueFlowsPolicy(OfflinePolicy):
         )
         return data
 
-    def encode_all(self, obs: PyTorchObs) -> Dict[str, th.Tensor]:
-        """``enc(s)`` of every network (one pass of the shared encoder when ``share_features_extractor``)."""
+    def encode_all(self, obs: PyTorchObs, names: Optional[Tuple[str, ...]] = None) -> Dict[str, th.Tensor]:
+        """``enc(s)`` of the networks ``names`` (default all; one pass of the shared encoder when
+        ``share_features_extractor``)."""
+        nets = [name for name in (names or self.net_names) if getattr(self, name, None) is not None]
         if self.share_features_extractor:
             shared = self.critic.encode(obs)
-            return {name: shared for name in self.net_names}
-        return {name: getattr(self, name).encode(obs) for name in self.net_names}
+            return {name: shared for name in nets}
+        return {name: getattr(self, name).encode(obs) for name in nets}
+
+    #: the networks rejection sampling reads for the critic's next actions
+    rs_nets: Tuple[str, ...] = ("critic", "flow")
+
+    def rs_acting_nets(self) -> Tuple[str, ...]:
+        """The networks rejection sampling reads when the policy acts (Value Flows: :attr:`rs_nets`)."""
+        return self.rs_nets
+
+    def acting_nets(self) -> Tuple[str, ...]:
+        """The networks the acting policy reads (rejection sampling: :meth:`rs_acting_nets`; the one-step policy:
+        ``actor``)."""
+        return ("actor",) if self.extraction == "rpg" else self.rs_acting_nets()
 
     # ------------------------------------------------------------------------------------------ returns
     def set_return_bounds(self, low: float, high: float) -> None:
@@ -309,26 +323,36 @@ class ValueFlowsPolicy(OfflinePolicy):
         critic_features = features["critic"].repeat_interleave(n, dim=0)
         return aggregate(self.q_readout(self.critic, critic_features, candidates, q_noise), self.q_agg)
 
+    def acting_scores(self, features: Dict[str, th.Tensor], candidates: th.Tensor, q_noise: th.Tensor, n: int) -> th.Tensor:
+        """The candidates' scores when the policy acts (Value Flows: :meth:`candidate_scores`; Causal Value Flows
+        may score them with its causal value instead). The critic's next actions always use
+        :meth:`candidate_scores`."""
+        return self.candidate_scores(features, candidates, q_noise, n)
+
     @th.no_grad()
-    def rs_actions_from_features(self, features: Dict[str, th.Tensor], noise: th.Tensor, q_noise: th.Tensor) -> th.Tensor:
+    def rs_actions_from_features(
+        self, features: Dict[str, th.Tensor], noise: th.Tensor, q_noise: th.Tensor, scores: Optional[Any] = None
+    ) -> th.Tensor:
         """``pi_RS(s)``: the best of ``N`` BC-flow samples per state, ``argmax_i q_agg_k Q_k(s, a_i)`` (ties to the
         first, as the reference's ``argmax``). All ``B * N`` candidates go through one batched pass.
 
         :param features: ``enc(s)`` of the networks (``B`` rows each)
         :param noise: the candidates' noises, ``(B, N, action_dim)``
         :param q_noise: the readout's ``eps``, ``(B, N, 1)``
+        :param scores: the scoring function, with the signature of :meth:`candidate_scores` (its default)
         """
         batch, n, act = noise.shape
         flow_features = features["flow"].repeat_interleave(n, dim=0)
         candidates = self.flow_actions_from_features(flow_features, noise.reshape(batch * n, act))
-        scores = self.candidate_scores(features, candidates, q_noise.reshape(batch * n, 1), n).view(batch, n)
-        best = scores.argmax(dim=1)
+        score = self.candidate_scores if scores is None else scores
+        values = score(features, candidates, q_noise.reshape(batch * n, 1), n).view(batch, n)
+        best = values.argmax(dim=1)
         return candidates.view(batch, n, act)[th.arange(batch, device=best.device), best]
 
     def rs_actions(self, obs: PyTorchObs, noise: th.Tensor, q_noise: th.Tensor) -> th.Tensor:
-        """:meth:`rs_actions_from_features` from observations."""
+        """The acting policy's :meth:`rs_actions_from_features` from observations (scored by :meth:`acting_scores`)."""
         with th.no_grad():
-            return self.rs_actions_from_features(self.encode_all(obs), noise, q_noise)
+            return self.rs_actions_from_features(self.encode_all(obs, self.rs_acting_nets()), noise, q_noise, scores=self.acting_scores)
 
     def fixed_rs_actions(self, obs: PyTorchObs) -> th.Tensor:
         """The action of ``deterministic=True`` by rejection sampling: the fixed candidate noises for every state and
@@ -356,7 +380,7 @@ class ValueFlowsPolicy(OfflinePolicy):
         (fixed candidate noises inside the graph); with the one-step policy ``(obs, z) -> clip(mu(s, z))``."""
         if self.extraction == "rpg":
             return ActingModule(self.one_step_actions, {"actor": self.actor}, takes_noise=True, action_dim=self.action_dim)
-        nets = {name: getattr(self, name) for name in self.net_names}
+        nets = {name: getattr(self, name) for name in self.acting_nets() if getattr(self, name, None) is not None}
         return ActingModule(self.fixed_rs_actions, nets, takes_noise=False, action_dim=self.action_dim)
 
 

@@ -356,7 +356,7 @@ class ValueFlows(OfflineAlgorithm):
         target = policy.critic_target
         noise, times = noises["returns"], noises["times"]
         with th.no_grad():
-            next_features = policy.encode_all(batch.next_observations)
+            next_features = policy.encode_all(batch.next_observations, policy.rs_nets)
             next_actions = policy.rs_actions_from_features(next_features, noises["next_actions"], noises["next_q"])
             target_obs_features = target.encode(batch.observations)
             target_next_features = target.encode(batch.next_observations)
