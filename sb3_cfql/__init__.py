@@ -9,9 +9,10 @@ from sb3_cfql.ifql.ifql import IFQL
 from sb3_cfql.iql.iql import IQL
 from sb3_cfql.iqn.iqn import IQN
 from sb3_cfql.rebrac.rebrac import ReBRAC
+from sb3_cfql.value_flows.causal_value_flows import CausalValueFlows
 from sb3_cfql.value_flows.value_flows import ValueFlows
 from sb3_cfql.registry import ALGOS, get_algo
 
 __version__ = "0.1.0"
 
-__all__ = ["CFQL", "FQL", "IQL", "ReBRAC", "FBRAC", "IQN", "IFQL", "ValueFlows", "NonFiniteLossError", "MlpPolicy", "CnnPolicy", "MultiInputPolicy", "make_env", "make_vec_env", "evaluate", "ALGOS", "get_algo", "__version__"]
+__all__ = ["CFQL", "FQL", "IQL", "ReBRAC", "FBRAC", "IQN", "IFQL", "ValueFlows", "CausalValueFlows", "NonFiniteLossError", "MlpPolicy", "CnnPolicy", "MultiInputPolicy", "make_env", "make_vec_env", "evaluate", "ALGOS", "get_algo", "__version__"]

@@ -16,6 +16,7 @@ from sb3_cfql.ifql.ifql import IFQL
 from sb3_cfql.iql.iql import IQL
 from sb3_cfql.iqn.iqn import IQN
 from sb3_cfql.rebrac.rebrac import ReBRAC
+from sb3_cfql.value_flows.causal_value_flows import CausalValueFlows
 from sb3_cfql.value_flows.value_flows import ValueFlows
 
 #: name -> algorithm class, in the order of the paper's tables (IQL, ReBRAC, FBRAC, IQN, IFQL, FQL, CFQL),
@@ -29,6 +30,7 @@ ALGOS: Dict[str, Type[OffPolicyAlgorithm]] = {
     "fql": FQL,
     "cfql": CFQL,
     "value_flows": ValueFlows,
+    "causal_value_flows": CausalValueFlows,
 }
 
 
