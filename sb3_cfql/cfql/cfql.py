@@ -103,11 +103,13 @@ class CFQL(CausalObjective, OfflineAlgorithm):
     :param storage_device: where the offline frames live ("cpu", or "cuda" to keep uint8 frames on the GPU)
     :param check_finite: stop with ``NonFiniteLossError`` when a loss becomes NaN/inf (one host sync per step)
     :param torch_compile: compile the loss computation (forward and backward) with ``torch.compile``
-        (inductor): ``True`` for the defaults (``dynamic=False``), or a dict of ``torch.compile`` keyword
-        arguments (e.g. ``dict(mode="reduce-overhead")`` on CUDA). Opt-in; the first update pays the
-        compilation (20-60 s on CPU here, which needs a C++ compiler; inductor caches it on disk).
-        The random numbers are drawn outside the compiled graph, so the losses follow the eager ones to
-        float32 rounding (tested over 200 updates)
+        (inductor). "auto" (default): compile the updates of a long ``learn`` call (at least
+        ``AUTO_COMPILE_MIN_UPDATES``) on CPU when a C++ compiler is found, otherwise train eagerly (a failed
+        compilation warns once and the run goes on eagerly); ``True`` always, or a dict of ``torch.compile``
+        keyword arguments (e.g. ``dict(mode="reduce-overhead")`` on CUDA); ``False`` never. The first compiled
+        update pays the compilation (``train/compile_time_s``; inductor caches it on disk). The random numbers
+        are drawn outside the compiled graph, so the losses follow the eager ones to float32 rounding
+        (tested over 200 updates)
     :param precision: "fp32" (default) or "bf16": run the networks' matmuls and convolutions under
         ``torch.autocast`` in bfloat16 (parameters, Adam and the loss arithmetic stay float32). Opt-in;
         measured faster on CPUs with bf16 units, for wide networks or with ``torch_compile`` (README, "Speed")
@@ -159,7 +161,7 @@ class CFQL(CausalObjective, OfflineAlgorithm):
         confounder: Any = None,
         storage_device: str = "cpu",
         check_finite: bool = True,
-        torch_compile: Union[bool, Dict[str, Any]] = False,
+        torch_compile: Union[bool, str, Dict[str, Any]] = "auto",
         precision: str = "fp32",
         policy_kwargs: Optional[Dict[str, Any]] = None,
         stats_window_size: int = 100,

@@ -28,9 +28,12 @@ from __future__ import annotations
 
 import inspect
 import io
+import os
 import pathlib
+import shutil
 import time
 import types
+import warnings
 from typing import Any, Callable, ClassVar, Dict, Iterable, List, Optional, Sequence, Tuple, Type, TypeVar, Union
 
 import numpy as np
@@ -57,6 +60,13 @@ SelfOfflineAlgorithm = TypeVar("SelfOfflineAlgorithm", bound="OfflineAlgorithm")
 
 PRECISIONS = ("fp32", "bf16")
 SUCCESS_TIMINGS = ("post", "pre")
+
+#: ``torch_compile="auto"`` compiles only on these device types, where compiling was measured to pay
+#: (README, "Speed"; CUDA waits for its GPU check)
+AUTO_COMPILE_DEVICES: Tuple[str, ...] = ("cpu",)
+#: ``torch_compile="auto"`` compiles only a ``learn`` call of at least this many updates: the compilation
+#: (30-200 s on 2 CPU cores, less from inductor's disk cache) is repaid after about 2,000-9,000 updates
+AUTO_COMPILE_MIN_UPDATES = 20_000
 
 
 class NonFiniteLossError(FloatingPointError):
@@ -104,10 +114,15 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
     :param storage_device: where the offline frames live ("cpu", or "cuda" to keep uint8 frames on the GPU)
     :param check_finite: stop with ``NonFiniteLossError`` when a loss becomes NaN/inf (one host sync per step)
     :param torch_compile: compile the loss computation (forward and backward) with ``torch.compile``
-        (inductor): ``True`` for the defaults (``dynamic=False``), or a dict of ``torch.compile`` keyword
-        arguments (e.g. ``dict(mode="reduce-overhead")`` on CUDA). The first update pays the compilation
-        (which needs a C++ compiler on CPU; inductor caches it on disk). The random numbers are drawn
-        outside the compiled graph, so the losses follow the eager ones to float32 rounding
+        (inductor). "auto" (default): compile the training updates of a ``learn`` call of at least
+        ``AUTO_COMPILE_MIN_UPDATES`` updates on a device of ``AUTO_COMPILE_DEVICES`` when a C++ compiler is
+        found, eager otherwise (shorter runs, ``_update`` outside ``learn``, validation); a compilation that
+        fails warns once and the run goes on eagerly. ``True`` compiles every call with the defaults
+        (``dynamic=False``), a dict passes ``torch.compile`` keyword arguments (e.g.
+        ``dict(mode="reduce-overhead")`` on CUDA); a failure then raises. ``False``: eager. The first
+        compiled update pays the compilation (inductor caches it on disk), logged as
+        ``train/compile_time_s``. The random numbers are drawn outside the compiled graph, so the losses
+        follow the eager ones to float32 rounding
     :param precision: "fp32" (default) or "bf16": run the networks' matmuls and convolutions under
         ``torch.autocast`` in bfloat16 (parameters, optimizer and the loss arithmetic stay float32)
     :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...)
@@ -149,7 +164,7 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
         confounder: Any = None,
         storage_device: str = "cpu",
         check_finite: bool = True,
-        torch_compile: Union[bool, Dict[str, Any]] = False,
+        torch_compile: Union[bool, str, Dict[str, Any]] = "auto",
         precision: str = "fp32",
         policy_kwargs: Optional[Dict[str, Any]] = None,
         stats_window_size: int = 100,
@@ -193,6 +208,10 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
         self.torch_compile = torch_compile
         self.precision = precision
         self._compiled_losses: Optional[Callable[..., Dict[str, th.Tensor]]] = None
+        self._auto_compile = False  # what "auto" chose for the current learn call
+        self._compile_failed = False  # a failed "auto" compilation: eager from then on
+        self.compile_time_s: Optional[float] = None  # seconds of the first compiled update(s), one per graph
+        self._compiled_graphs: set = set()  # the bool-input combinations compiled so far
         # (``load`` builds the object without an env; the saved values then replace these.)
         space = getattr(self, "observation_space", None)
         image_obs = space is not None and _has_image_obs(space)
@@ -237,8 +256,8 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
             algo,
             "torch_compile",
             args["torch_compile"],
-            lambda v: isinstance(v, (bool, dict)),
-            "a bool or a dict of torch.compile arguments",
+            lambda v: isinstance(v, (bool, dict)) or v == "auto",
+            "'auto', a bool or a dict of torch.compile arguments",
         )
         check_choice(algo, "precision", args["precision"], PRECISIONS)
         check(algo, "policy_kwargs", args["policy_kwargs"], lambda v: v is None or isinstance(v, dict), "a dict or None")
@@ -275,6 +294,10 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
             "_log_sums",
             "_log_counts",
             "_compiled_losses",
+            "_auto_compile",
+            "_compile_failed",
+            "compile_time_s",
+            "_compiled_graphs",
         ]
 
     def _get_torch_save_params(self) -> Tuple[List[str], List[str]]:
@@ -366,7 +389,50 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
         then one optimizer step (``docs/algorithms.md``, "One update")."""
         batch = self._augment(batch)
         inputs = self.step_inputs()
-        losses = self._losses(batch, inputs, **extras)
+        # Drawn once, outside the (possibly compiled) graph, in eager order: both modes see the same numbers,
+        # and an eager retry after a failed compilation too.
+        noises = self.draw_noises(batch.actions)
+        compiling = self._compiling()
+        # A new graph compiles on the first update of each combination of the bool inputs (e.g. a delayed actor's).
+        graph_key = tuple(sorted((k, v) for k, v in inputs.items() if isinstance(v, bool)))
+        first_compiled = compiling and graph_key not in self._compiled_graphs
+        start = time.perf_counter()
+        if compiling and self.torch_compile == "auto":
+            try:
+                losses = self._losses_and_gradients(batch, inputs, noises, extras)
+            except NonFiniteLossError:
+                raise
+            except Exception as error:  # the compilation failed (no compiler, an inductor error): go on eagerly
+                self._fall_back_to_eager(error)
+                first_compiled = False
+                losses = self._losses_and_gradients(batch, inputs, noises, extras)
+        else:
+            losses = self._losses_and_gradients(batch, inputs, noises, extras)
+        if self.grads_for_all_params:
+            for group in self.policy.optimizer.param_groups:
+                for param in group["params"]:
+                    if param.grad is None:
+                        param.grad = th.zeros_like(param)
+        # Target update with the networks as they were before this step (a one-step lag, as the reference).
+        self._polyak_targets()
+        self.policy.optimizer.step()
+        if first_compiled and self._compiling():
+            seconds = time.perf_counter() - start
+            self._compiled_graphs.add(graph_key)
+            self.compile_time_s = (self.compile_time_s or 0.0) + seconds
+            if self.verbose >= 1:
+                print(f"{self.algorithm_name}: compiled the update in {seconds:.1f} s (torch_compile={self.torch_compile!r})")
+        for key, value in inputs.items():
+            if isinstance(value, float):
+                losses[key] = th.tensor(value, device=losses["total_loss"].device)
+        return losses
+
+    def _losses_and_gradients(
+        self, batch: ReplayBufferSamples, inputs: Dict[str, Any], noises: Dict[str, th.Tensor], extras: Dict[str, Any]
+    ) -> Dict[str, th.Tensor]:
+        """The losses and their gradients (``.grad``), after the finite-loss guard: a non-finite total raises
+        ``NonFiniteLossError`` before anything reaches the parameters."""
+        losses = self._losses(batch, inputs, noises, **extras)
         total = losses["total_loss"]
         if self.check_finite and not bool(th.isfinite(total)):
             bad = [k for k, v in losses.items() if not bool(th.isfinite(v).all())]
@@ -375,20 +441,8 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
                 f"{', '.join(bad)} = {', '.join(f'{float(losses[k].detach()):.4g}' for k in bad)}. "
                 "Training stopped before the optimizer step; the parameters and saved checkpoints are unchanged."
             )
-        optimizer = self.policy.optimizer
-        optimizer.zero_grad(set_to_none=True)
+        self.policy.optimizer.zero_grad(set_to_none=True)
         total.backward()
-        if self.grads_for_all_params:
-            for group in optimizer.param_groups:
-                for param in group["params"]:
-                    if param.grad is None:
-                        param.grad = th.zeros_like(param)
-        # Target update with the networks as they were before this step (a one-step lag, as the reference).
-        self._polyak_targets()
-        optimizer.step()
-        for key, value in inputs.items():
-            if isinstance(value, float):
-                losses[key] = th.tensor(value, device=total.device)
         return losses
 
     def _polyak_targets(self) -> None:
@@ -410,12 +464,67 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
                 th._foreach_mul_(target_params, 1 - self.tau)
                 th._foreach_add_(target_params, online_params, alpha=self.tau)
 
-    def _losses(self, batch: ReplayBufferSamples, inputs: Optional[Dict[str, Any]] = None, **extras: Any) -> Dict[str, th.Tensor]:
-        """``compute_losses`` through the configured precision and compilation (training and validation)."""
+    # --------------------------------------------------------------------------------- compilation
+    def _compiling(self) -> bool:
+        """Whether the training losses go through ``torch.compile`` now."""
+        if self.torch_compile == "auto":
+            return self._auto_compile and not self._compile_failed
+        return bool(self.torch_compile)
+
+    def _choose_compile(self, n_updates: int) -> bool:
+        """``torch_compile="auto"``: decide whether the next ``n_updates`` updates are compiled (called by
+        ``learn``): only when they are at least ``AUTO_COMPILE_MIN_UPDATES``, on a device type of
+        ``AUTO_COMPILE_DEVICES``, with a C++ compiler found (a long run without one warns once) and no earlier
+        compilation of this model having failed.
+
+        :param n_updates: the number of updates about to run
+        :return: whether they will be compiled (for ``True``/dict: always; ``False``: never)
+        """
+        if self.torch_compile != "auto":
+            return bool(self.torch_compile)
+        if self._compiled_losses is not None and not self._compile_failed:
+            self._auto_compile = True  # compiled already: the cost is paid, a short run uses it too
+            return True
+        self._auto_compile = False
+        if n_updates < AUTO_COMPILE_MIN_UPDATES or self.device.type not in AUTO_COMPILE_DEVICES or self._compile_failed:
+            return False
+        if self.device.type == "cpu" and _cpp_compiler() is None:
+            self._fall_back_to_eager("no C++ compiler found (inductor needs one on CPU; set CXX or install g++)")
+            return False
+        self._auto_compile = True
+        return True
+
+    def _fall_back_to_eager(self, reason: Any) -> None:
+        """Warn once that ``torch_compile="auto"`` does not compile, and train eagerly from now on."""
+        self._compile_failed, self._auto_compile, self._compiled_losses = True, False, None
+        self._compiled_graphs = set()
+        if isinstance(reason, BaseException):
+            # The backend's own error, not dynamo's wrapper (``BackendCompilerFailed.inner_exception``).
+            while getattr(reason, "inner_exception", None) is not None or reason.__cause__ is not None:
+                reason = getattr(reason, "inner_exception", None) or reason.__cause__
+            lines = str(reason).strip().splitlines()
+            reason = f"{type(reason).__name__}: {lines[0]}" if lines else type(reason).__name__
+        detail = str(reason)
+        warnings.warn(
+            f"{self.algorithm_name}: torch_compile='auto' could not compile the update ({detail}); training "
+            "continues in eager mode (same losses, slower). Pass torch_compile=False to skip compiling.",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+
+    def _losses(
+        self,
+        batch: ReplayBufferSamples,
+        inputs: Optional[Dict[str, Any]] = None,
+        noises: Optional[Dict[str, th.Tensor]] = None,
+        **extras: Any,
+    ) -> Dict[str, th.Tensor]:
+        """``compute_losses`` through the configured precision and compilation (training and validation;
+        under ``torch_compile="auto"`` validation stays eager, a compilation for it would not pay)."""
         if inputs is None:
             inputs = self.step_inputs()
         fn = self.compute_losses
-        if self.torch_compile:
+        if self._compiling() and (th.is_grad_enabled() or self.torch_compile != "auto"):
             if self._compiled_losses is None:
                 options: Dict[str, Any] = dict(dynamic=False)
                 if isinstance(self.torch_compile, dict):
@@ -430,8 +539,8 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
                 # Under CUDA graphs (mode="reduce-overhead") each update is a new step whose replay may reuse
                 # the previous outputs' memory; they are consumed (backward, logs) before the next update.
                 th.compiler.cudagraph_mark_step_begin()
-        # Drawn outside the (possibly compiled) graph, in eager order, so both modes see the same numbers.
-        noises = self.draw_noises(batch.actions)
+        if noises is None:  # (drawn outside the graph, see ``_update``)
+            noises = self.draw_noises(batch.actions)
         if self.precision == "bf16":
             with th.autocast(device_type=self.device.type, dtype=th.bfloat16):
                 return fn(batch, noises=noises, **inputs, **extras)
@@ -482,6 +591,8 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
             self.logger.record(f"train/{key}", value / counts[key])
         self._log_sums, self._log_counts, self._log_count = {}, {}, 0
         self.logger.record("train/n_updates", self._n_updates)
+        if self.compile_time_s is not None:
+            self.logger.record("train/compile_time_s", self.compile_time_s)
         for key, value in self.validation_losses().items():
             self.logger.record(f"train/val_{key}", value)
 
@@ -527,6 +638,7 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
         if reset_num_timesteps:
             self.offline_steps = 0
         self._on_learn_start(total_timesteps)
+        self._choose_compile(total_timesteps - self.num_timesteps)
         callback.on_training_start(locals(), globals())
         self._log_sums, self._log_counts, self._log_count = {}, {}, 0
         while self.num_timesteps < total_timesteps:
@@ -613,6 +725,21 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
             force_reset=force_reset,
             **kwargs,
         )
+
+
+def _cpp_compiler() -> Optional[str]:
+    """The path of the C++ compiler inductor would use on CPU (``$CXX``, else its configured candidates,
+    ``g++`` by default), or None when none is on ``PATH``."""
+    from torch._inductor import config as inductor_config
+
+    configured = inductor_config.cpp.cxx
+    candidates = [os.environ.get("CXX")] + list(configured if isinstance(configured, (list, tuple)) else [configured])
+    for name in candidates:
+        if name:
+            found = shutil.which(name)
+            if found:
+                return found
+    return None
 
 
 def _has_image_obs(space: spaces.Space) -> bool:

@@ -1,0 +1,140 @@
+"""``torch_compile="auto"``, the default: a long ``learn`` call compiles the update where a C++ compiler is
+found, everything else (short runs, calls outside ``learn``, validation) stays eager, and a compilation that
+cannot happen or fails warns once while training goes on eagerly."""
+
+import warnings
+
+import pytest
+import torch as th
+from stable_baselines3.common.logger import configure
+
+from sb3_cfql.common import offline_algorithm
+from sb3_cfql.common.offline_algorithm import AUTO_COMPILE_MIN_UPDATES
+from tests.test_losses import make_batch, make_model
+from tests.test_reproducibility import needs_compiler
+
+
+pytestmark = pytest.mark.usefixtures("one_thread")  # small models: a second thread only adds contention
+
+class _FixedBuffer:
+    """An offline buffer that always returns the same small batch."""
+
+    def sample(self, batch_size):
+        return make_batch()
+
+
+def offline_model(**kwargs):
+    model = make_model(**kwargs)
+    model.offline_buffer = _FixedBuffer()
+    return model
+
+
+def test_default_is_auto_and_a_short_run_stays_eager():
+    model = offline_model()
+    assert model.torch_compile == "auto"
+    assert not model._choose_compile(AUTO_COMPILE_MIN_UPDATES - 1)
+    model.learn(5, log_interval=0)
+    assert model._compiled_losses is None and model.compile_time_s is None
+    assert model.offline_steps == 5
+
+
+def test_explicit_choices_are_kept():
+    assert not make_model(torch_compile=False)._choose_compile(10**7)
+    assert make_model(torch_compile=True)._choose_compile(1)
+    assert make_model(torch_compile=dict(mode="max-autotune"))._choose_compile(1)
+
+
+def test_a_long_run_compiles_only_where_it_is_known_to_pay(monkeypatch):
+    model = make_model()
+    monkeypatch.setattr(offline_algorithm, "_cpp_compiler", lambda: "/usr/bin/g++")
+    assert model._choose_compile(AUTO_COMPILE_MIN_UPDATES)
+    monkeypatch.setattr(offline_algorithm, "AUTO_COMPILE_DEVICES", ())
+    assert not model._choose_compile(AUTO_COMPILE_MIN_UPDATES)
+
+
+def test_no_compiler_on_path_warns_once_and_trains_eagerly(monkeypatch, tmp_path):
+    monkeypatch.setenv("PATH", str(tmp_path))  # an empty folder: no g++, c++ or clang++
+    monkeypatch.delenv("CXX", raising=False)
+    monkeypatch.setattr(offline_algorithm, "AUTO_COMPILE_MIN_UPDATES", 10)
+    model = offline_model()
+    with pytest.warns(RuntimeWarning, match="no C\\+\\+ compiler") as record:
+        model.learn(10, log_interval=0)
+        model.learn(10, log_interval=0, reset_num_timesteps=False)  # the same run goes on: no second warning
+    assert len([w for w in record if issubclass(w.category, RuntimeWarning)]) == 1
+    assert model._compiled_losses is None and model.offline_steps == 20
+
+
+def _forced_inductor_failure(*args, **kwargs):
+    raise RuntimeError("forced inductor failure")
+
+
+def _failing_compile(fn, **options):
+    """Stands for ``torch.compile``: the compiled function fails at its first call, as inductor does when
+    its C++ compilation fails."""
+    return _forced_inductor_failure
+
+
+@pytest.mark.parametrize(
+    "where",
+    ["first-call", pytest.param("inductor", marks=pytest.mark.slow)],  # the real path traces the graph first (~1 min)
+)
+def test_failed_compilation_warns_once_and_the_run_goes_on_eagerly(monkeypatch, where):
+    import torch._inductor.compile_fx
+
+    if where == "inductor":
+        monkeypatch.setattr(torch._inductor.compile_fx, "compile_fx", _forced_inductor_failure)
+    else:
+        monkeypatch.setattr(th, "compile", _failing_compile)
+    monkeypatch.setattr(offline_algorithm, "_cpp_compiler", lambda: "/usr/bin/g++")
+    monkeypatch.setattr(offline_algorithm, "AUTO_COMPILE_MIN_UPDATES", 10)
+    model, eager = offline_model(), offline_model(torch_compile=False)
+    th.manual_seed(1)
+    eager.learn(12, log_interval=0)
+    th.manual_seed(1)
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        model.learn(12, log_interval=0)
+    failures = [w for w in record if issubclass(w.category, RuntimeWarning) and "could not compile" in str(w.message)]
+    assert len(failures) == 1 and "forced inductor failure" in str(failures[0].message)
+    assert model.offline_steps == 12 and model._compiled_losses is None and not model._compiling()
+    # The eager retry of the failed update used the same random numbers: training went on as an eager run.
+    for a, b in zip(model.policy.parameters(), eager.policy.parameters()):
+        assert th.equal(a, b)
+
+
+def test_an_explicit_compile_that_fails_raises(monkeypatch):
+    monkeypatch.setattr(th, "compile", _failing_compile)
+    with pytest.raises(Exception, match="forced inductor failure"):
+        make_model(torch_compile=True)._update(make_batch())
+
+
+def test_validation_stays_eager_under_auto(monkeypatch):
+    monkeypatch.setattr(offline_algorithm, "_cpp_compiler", lambda: "/usr/bin/g++")
+    model = make_model()
+    assert model._choose_compile(AUTO_COMPILE_MIN_UPDATES)
+    with th.no_grad():
+        model._losses(make_batch())
+    assert model._compiled_losses is None
+
+
+@needs_compiler
+@pytest.mark.slow
+def test_auto_compiles_a_long_run_and_reports_the_compile_time():
+    """The same graph as ``test_compiled_update_follows_the_eager_update_over_200_updates`` (inductor's disk
+    cache serves it): losses within float32 rounding of eager mode, the compile time logged."""
+    model = make_model()
+    model.set_logger(configure(None, [""]))
+    eager = make_model(torch_compile=False)
+    assert model._choose_compile(AUTO_COMPILE_MIN_UPDATES)
+    batch = make_batch()
+    th.manual_seed(0)
+    compiled_losses = model._update(batch)
+    th.manual_seed(0)
+    eager_losses = eager._update(batch)
+    assert model._compiled_losses is not None and model.compile_time_s > 0
+    for key in ("critic_loss", "bc_flow_loss", "distill_loss", "q_loss", "disc_loss"):
+        assert th.allclose(compiled_losses[key], eager_losses[key], rtol=1e-3, atol=1e-4), key
+    model._accumulate_logs(compiled_losses)
+    model._record_logs()
+    assert model.logger.name_to_value["train/compile_time_s"] == model.compile_time_s
+    assert model._choose_compile(10)  # compiled already: a short run goes on compiled
