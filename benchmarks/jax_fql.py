@@ -1,8 +1,10 @@
-"""A JAX reference for the throughput benchmark: the FQL update in JAX/flax/optax, timed on the same shapes.
+"""A JAX reference for the throughput benchmark: the FQL and CFQL updates in JAX/flax/optax, timed on the
+same shapes.
 
     pip install jax flax optax          # not dependencies of sb3_cfql; only this script needs them
-    python -m benchmarks.jax_fql --nets 4x512 3x256
-    python -m benchmarks.throughput --nets 4x512 3x256 --algos fql --modes eager compile   # ours, same run conditions
+    python -m benchmarks.jax_fql --nets 4x512 3x256 --algos fql cfql
+    python -m benchmarks.throughput --nets 4x512 3x256 --algos fql cfql --jax --jax-python VENV/bin/python
+        # ours and this script side by side in one run, alternating (one table with the ratios)
 
 The update does the work of the public FQL agent, written the way that code is written (one ``jax.jit``
 over the whole step): a 2-member critic ensemble (``nn.vmap`` over an MLP with LayerNorm), the BC flow
@@ -12,11 +14,17 @@ ensemble, the flow-matching loss, the 10-step Euler distillation target, ``alpha
 one Adam step over all parameters and the Polyak update of the target critic with the pre-update critic.
 It also samples the one-step policy once more for the ``mse`` metric, as the public code does. Batches
 are random (cube-single shapes: 28-dim observations, 5-dim actions, batch 256), so it measures speed only.
+
+CFQL (``--algos cfql``) adds, in the same style, CFQL's terms (``docs/algorithms.md``, CFQL): a discriminator
+``D(s, a)`` (an MLP with LayerNorm, one logit) evaluated once on the flow actions and the detached one-step
+actions stacked (2B rows), its binary cross-entropy times the coefficient ``c_t``, and the actor's Q term on
+``w * mean_k Q_k + (1 - w) * min_k Q_k`` with ``w = stopgrad(sigmoid(D(s, mu(s, z))))``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
 import time
@@ -26,8 +34,17 @@ from typing import List, Optional, Sequence
 OBS_DIM, ACT_DIM = 28, 5
 
 
-def build(hidden: Sequence[int], batch_size: int, flow_steps: int = 10, alpha: float = 300.0, seed: int = 0):
-    """(update_fn, state, batches): a jitted ``state, batch -> state, info`` and its initial state."""
+def build(
+    hidden: Sequence[int],
+    batch_size: int,
+    flow_steps: int = 10,
+    alpha: float = 300.0,
+    seed: int = 0,
+    causal: bool = False,
+    disc_coef: float = 1.0,
+):
+    """(update_fn, state, batches): a jitted ``state, batch -> state, info`` and its initial state
+    (``causal``: the CFQL update, FQL's plus the discriminator's terms)."""
     import flax.linen as nn
     import jax
     import jax.numpy as jnp
@@ -64,15 +81,22 @@ def build(hidden: Sequence[int], batch_size: int, flow_steps: int = 10, alpha: f
             inputs = [obs, x] if t is None else [obs, x, t]
             return MLP((*hidden, ACT_DIM))(jnp.concatenate(inputs, -1))
 
-    critic, flow, actor = Critic(), Field(), Field()
+    class Discriminator(nn.Module):
+        @nn.compact
+        def __call__(self, obs, actions):
+            return MLP((*hidden, 1), layer_norm=True)(jnp.concatenate([obs, actions], -1)).squeeze(-1)
+
+    critic, flow, actor, disc = Critic(), Field(), Field(), Discriminator()
     rng = jax.random.PRNGKey(seed)
-    k1, k2, k3, rng = jax.random.split(rng, 4)
+    k1, k2, k3, k4, rng = jax.random.split(rng, 5)
     ex_o, ex_a = jnp.zeros((1, OBS_DIM)), jnp.zeros((1, ACT_DIM))
     params = dict(
         critic=critic.init(k1, ex_o, ex_a)["params"],
         flow=flow.init(k2, ex_o, ex_a, ex_a[:, :1])["params"],
         actor=actor.init(k3, ex_o, ex_a)["params"],
     )
+    if causal:
+        params["disc"] = disc.init(k4, ex_o, ex_a)["params"]
     target = jax.tree_util.tree_map(lambda x: x.copy(), params["critic"])  # the reference starts the target as a copy
     tx = optax.adam(3e-4)
     opt_state = tx.init(params)
@@ -104,11 +128,26 @@ def build(hidden: Sequence[int], batch_size: int, flow_steps: int = 10, alpha: f
         actor_a = actor.apply({"params": grad_p["actor"]}, obs, noise)
         distill_loss = jnp.mean((actor_a - target_a) ** 2)
         qs = critic.apply({"params": p["critic"]}, obs, jnp.clip(actor_a, -1, 1))
-        q_loss = -qs.mean(0).mean()
+        info = {}
+        if causal:
+            # One discriminator pass over the flow actions (label 1) and the detached one-step actions (label 0).
+            logits = disc.apply({"params": grad_p["disc"]}, jnp.concatenate([obs, obs]),
+                                jnp.concatenate([target_a, jax.lax.stop_gradient(actor_a)]))
+            labels = jnp.concatenate([jnp.ones(b), jnp.zeros(b)])
+            disc_loss = optax.sigmoid_binary_cross_entropy(logits, labels).mean()
+            w = jax.lax.stop_gradient(jax.nn.sigmoid(logits[b:]))
+            q = w * qs.mean(0) + (1 - w) * qs.min(0)
+            info = dict(disc_loss=disc_loss, factual_weight=w.mean())
+        else:
+            q = qs.mean(0)
+        q_loss = -q.mean()
         mse_a = jnp.clip(actor.apply({"params": p["actor"]}, obs, jax.random.normal(k_mse, (b, ACT_DIM))), -1, 1)
         mse = jnp.mean((mse_a - act) ** 2)
         total = critic_loss + bc_flow_loss + alpha * distill_loss + q_loss
-        return total, dict(critic_loss=critic_loss, bc_flow_loss=bc_flow_loss, distill_loss=distill_loss, mse=mse)
+        if causal:
+            total = total + disc_coef * info["disc_loss"]
+        info.update(critic_loss=critic_loss, bc_flow_loss=bc_flow_loss, distill_loss=distill_loss, mse=mse)
+        return total, info
 
     @partial(jax.jit, donate_argnums=0)
     def update(state, batch):
@@ -134,10 +173,12 @@ def build(hidden: Sequence[int], batch_size: int, flow_steps: int = 10, alpha: f
     return update, (params, target, opt_state, rng), batches
 
 
-def measure(hidden: Sequence[int], batch_size: int, windows: int, window_updates: int, warmup: int) -> dict:
+def measure(
+    hidden: Sequence[int], batch_size: int, windows: int, window_updates: int, warmup: int, causal: bool = False
+) -> dict:
     import jax
 
-    update, state, batches = build(hidden, batch_size)
+    update, state, batches = build(hidden, batch_size, causal=causal)
     start = time.perf_counter()
     state, info = update(state, batches[0])
     jax.block_until_ready(info)
@@ -162,19 +203,33 @@ def main(argv: Optional[List[str]] = None) -> None:
     parser.add_argument("--windows", type=int, default=7)
     parser.add_argument("--window-updates", type=int, default=20)
     parser.add_argument("--warmup", type=int, default=5)
+    parser.add_argument("--algos", nargs="*", default=["fql"], choices=["fql", "cfql"], help="updates to time")
+    parser.add_argument("--threads", type=int, default=None,
+                        help="XLA CPU threads (sets XLA_FLAGS before jax is imported; default: XLA's own)")
+    parser.add_argument("--json", action="store_true", help="one JSON line per result (for benchmarks.throughput --jax)")
     args = parser.parse_args(argv)
+    if args.threads:
+        os.environ["XLA_FLAGS"] = (
+            os.environ.get("XLA_FLAGS", "") + f" --xla_cpu_multi_thread_eigen={'true' if args.threads > 1 else 'false'}"
+            f" intra_op_parallelism_threads={args.threads}"
+        ).strip()
     try:
         import jax
     except ImportError as exc:
         raise SystemExit("benchmarks.jax_fql needs JAX: pip install jax flax optax") from exc
-    print(f"jax {jax.__version__}, devices {jax.devices()}, cores {os.cpu_count()}")
-    print(f"{'impl':8} {'algo':5} {'net':6} {'batch':>5} {'updates/s':>10} {'(min-max)':>15} {'1st upd s':>9}")
+    if not args.json:
+        print(f"jax {jax.__version__}, devices {jax.devices()}, cores {os.cpu_count()}")
+        print(f"{'impl':8} {'algo':5} {'net':6} {'batch':>5} {'updates/s':>10} {'(min-max)':>15} {'1st upd s':>9}")
     for name in args.nets:
         depth, width = (int(v) for v in name.split("x"))
-        r = measure([width] * depth, args.batch_size, args.windows, args.window_updates, args.warmup)
-        span = "(" + format(r["min"], ".2f") + "-" + format(r["max"], ".2f") + ")"
-        print(f"{'jax':8} {'fql':5} {name:6} {args.batch_size:5d} {r['updates_per_s']:10.2f} {span:>15} "
-              f"{r['first_update_s']:9.1f}", flush=True)
+        for algo in args.algos:
+            r = measure([width] * depth, args.batch_size, args.windows, args.window_updates, args.warmup, causal=algo == "cfql")
+            if args.json:
+                print(json.dumps(dict(r, impl="jax", jax=jax.__version__, algo=algo, net=name, batch=args.batch_size)), flush=True)
+                continue
+            span = "(" + format(r["min"], ".2f") + "-" + format(r["max"], ".2f") + ")"
+            print(f"{'jax':8} {algo:5} {name:6} {args.batch_size:5d} {r['updates_per_s']:10.2f} {span:>15} "
+                  f"{r['first_update_s']:9.1f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -6,7 +6,9 @@ the ratio to this machine's GEMM rate.
     python -m benchmarks.throughput --device cuda --pixels
     python -m benchmarks.throughput --threads 2 --windows 7 --window-updates 20
     python -m benchmarks.throughput --no-state --eval          # evaluation episodes/s over VecEnvs of N envs
-    python -m benchmarks.throughput --modes eager compile bf16 compile+bf16   # the opt-in fast paths
+    python -m benchmarks.throughput --modes eager compile bf16 compile+bf16   # the explicit modes
+    python -m benchmarks.throughput --threads 2 --nets 3x256 4x512 --algos fql cfql --jax \
+        --jax-python /path/to/jax-venv/bin/python        # side by side with benchmarks/jax_fql.py, one table
 
 Each configuration runs full updates (``_update``: every loss, backward, Polyak, Adam) on random
 batches of the cube-single shapes (state: 28-dim observations, 5-dim actions; pixels: 3 stacked 64x64 RGB
@@ -14,17 +16,28 @@ frames), after warm-up, and reports the median updates/s over several timed wind
 are counted with ``torch.utils.flop_counter`` (matmuls and convolutions, forward and backward), and the
 GEMM reference is a ``256 x 512 x 512`` fp32 matmul timed in the same run.
 
-Modes: ``eager`` (the default fp32 path), ``compile`` (``torch_compile=True``: the loss graph, forward and
-backward, compiled by inductor; its compilation is in the warm-up, not in the timed windows), ``bf16``
+Modes: ``default`` (the constructor's defaults, as a long ``learn`` call sets them up: ``torch_compile="auto"``
+chooses for a run of 1M updates), ``eager`` (``torch_compile=False``, fp32), ``compile``
+(``torch_compile=True``: the loss graph, forward and backward, compiled by inductor; its compilation is in
+the warm-up, not in the timed windows, and is printed as "1st upd s"), ``bf16``
 (``precision="bf16"``: matmuls under bfloat16 autocast) and ``compile+bf16``; on CUDA also ``graphs`` and ``graphs+bf16`` (compiled with
 ``mode="reduce-overhead"``: CUDA graphs). FLOPs are counted on the eager model (the same arithmetic).
+
+``--jax`` times the JAX update of ``benchmarks/jax_fql.py`` (FQL and CFQL only) in the same run, in a separate
+process started with ``--jax-python`` (a Python with jax, flax and optax: JAX is no dependency of the package),
+with the same thread count, alternating with ours over ``--rounds`` rounds, and ends with one table: the JAX
+and our updates/s of every round and the ratio of the medians.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import pathlib
 import statistics
+import subprocess
+import sys
 import time
 from typing import Dict, List, Optional
 
@@ -144,6 +157,8 @@ def measure(
     batches = random_batches(4, batch_size, pixels, device)
     flops = flops_per_update(make_model(algo, net_arch, pixels, batch_size, str(device), **kwargs), batches[0])
     model = make_model(algo, net_arch, pixels, batch_size, str(device), **mode_kwargs(mode), **kwargs)
+    if mode == "default":
+        model._choose_compile(LONG_RUN)  # what a long learn() call chooses under torch_compile="auto"
     if hasattr(model, "disc_decay_steps"):
         model.disc_decay_steps = 1_000_000
     start = time.perf_counter()
@@ -162,6 +177,7 @@ def measure(
         rates.append(window_updates / (time.perf_counter() - start))
     median = statistics.median(rates)
     return dict(
+        compiled=model._compiling(),
         updates_per_s=median,
         min=min(rates),
         max=max(rates),
@@ -171,13 +187,20 @@ def measure(
     )
 
 
-MODES = ("eager", "compile", "bf16", "compile+bf16", "graphs", "graphs+bf16")
+MODES = ("default", "eager", "compile", "bf16", "compile+bf16", "graphs", "graphs+bf16")
+#: the length of run the "default" mode stands for (the reference's 1M offline updates)
+LONG_RUN = 1_000_000
+#: the algorithms whose update benchmarks/jax_fql.py writes in JAX
+JAX_ALGOS = ("fql", "cfql")
 
 
 def mode_kwargs(mode: str) -> Dict[str, object]:
-    """The algorithm's keyword arguments of a benchmark mode ("graphs": compiled with CUDA graphs, CUDA only)."""
+    """The algorithm's keyword arguments of a benchmark mode ("graphs": compiled with CUDA graphs, CUDA only;
+    "default": none, the constructor's defaults)."""
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    if mode == "default":
+        return {}
     parts = mode.split("+")
     compile_arg: object = dict(mode="reduce-overhead") if "graphs" in parts else "compile" in parts
     return dict(torch_compile=compile_arg, precision="bf16" if "bf16" in parts else "fp32")
@@ -194,11 +217,16 @@ def main(argv: Optional[List[str]] = None) -> None:
     parser.add_argument("--warmup", type=int, default=5, help="untimed updates first")
     parser.add_argument("--pixel-batches", type=int, nargs="*", default=[256, 32])
     parser.add_argument("--algos", nargs="*", default=list(ALGOS), choices=list(ALGOS), help="registered algorithms (default: all)")
-    parser.add_argument("--modes", nargs="*", default=["eager"], choices=list(MODES), help="precision/compile modes")
+    parser.add_argument("--modes", nargs="*", default=["default"], choices=list(MODES), help="precision/compile modes")
     parser.add_argument("--nets", nargs="*", default=["4x512", "3x256", "2x64"], help="state network sizes")
     parser.add_argument("--eval", action="store_true", help="also measure evaluation episodes/s (cube-single env)")
     parser.add_argument("--eval-envs", type=int, nargs="*", default=[1, 4, 10])
+    parser.add_argument("--jax", action="store_true", help="also time benchmarks/jax_fql.py (FQL, CFQL) in this run")
+    parser.add_argument("--jax-python", default=None, help="the Python that has jax, flax and optax (default: this one)")
+    parser.add_argument("--rounds", type=int, default=2, help="with --jax: alternating rounds of JAX and ours")
     args = parser.parse_args(argv)
+    if args.jax:
+        return side_by_side(args)
 
     if args.threads:
         th.set_num_threads(args.threads)
@@ -245,6 +273,65 @@ def main(argv: Optional[List[str]] = None) -> None:
 
     if args.eval:
         measure_evaluation(args.eval_envs, devices[0])
+
+
+def jax_measure(python: str, algo: str, net: str, threads: Optional[int], windows: int, window_updates: int, warmup: int) -> Dict[str, float]:
+    """One ``benchmarks.jax_fql`` measurement in a fresh process (its JSON line)."""
+    command = [python, "-m", "benchmarks.jax_fql", "--json", "--nets", net, "--algos", algo, "--windows", str(windows),
+               "--window-updates", str(window_updates), "--warmup", str(warmup)]
+    if threads:
+        command += ["--threads", str(threads)]
+    root = pathlib.Path(__file__).resolve().parent.parent
+    done = subprocess.run(command, cwd=root, capture_output=True, text=True, check=False)
+    lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
+    if done.returncode != 0 or not lines:
+        raise SystemExit(f"benchmarks.jax_fql failed ({' '.join(command)}):\n{done.stderr[-2000:]}")
+    return json.loads(lines[-1])
+
+
+def side_by_side(args: argparse.Namespace) -> None:
+    """``--jax``: for each round, network and algorithm, the JAX update (a fresh process) then ours in every
+    mode, so that both see the same machine state; then one table of all rounds with the ratios."""
+    algos = [a for a in args.algos if a in JAX_ALGOS]
+    if not algos:
+        raise SystemExit(f"--jax compares {', '.join(JAX_ALGOS)} only")
+    python = args.jax_python or sys.executable
+    device = th.device((args.device or ["cpu"])[0])
+    print(f"torch {th.__version__}, threads {th.get_num_threads()}, cores {os.cpu_count()}, device {device}; "
+          f"JAX: {python}")
+    results: Dict[tuple, List[float]] = {}
+    firsts: Dict[tuple, float] = {}
+    compiled: Dict[tuple, bool] = {}
+    for round_index in range(args.rounds):
+        for name in args.nets:
+            arch = [int(name.split("x")[1])] * int(name.split("x")[0])
+            for algo in algos:
+                r = jax_measure(python, algo, name, args.threads, args.windows, args.window_updates, args.warmup)
+                results.setdefault((algo, name, "jax"), []).append(r["updates_per_s"])
+                firsts.setdefault((algo, name, "jax"), r["first_update_s"])
+                print(f"round {round_index + 1} {algo:5} {name:6} jax {r['jax']:8} {r['updates_per_s']:8.2f} updates/s", flush=True)
+                for mode in args.modes:
+                    ours = measure(algo, arch, 256, False, device, args.windows, args.window_updates, args.warmup, mode=mode)
+                    results.setdefault((algo, name, mode), []).append(ours["updates_per_s"])
+                    firsts.setdefault((algo, name, mode), ours["first_update_s"])
+                    compiled[(algo, name, mode)] = ours["compiled"]
+                    print(f"round {round_index + 1} {algo:5} {name:6} ours {mode:12} {ours['updates_per_s']:8.2f} updates/s", flush=True)
+    print(f"\nupdates/s at batch 256, {th.get_num_threads()} threads, rounds separated by '/'; ratio = median ours / median JAX")
+    header = f"| algo | net | JAX (jit) |" + "".join(f" ours, {m} | ratio |" for m in args.modes)
+    print(header)
+    print("|" + "---|" * (3 + 2 * len(args.modes)))
+    for name in args.nets:
+        for algo in algos:
+            jax_rates = results[(algo, name, "jax")]
+            row = f"| {algo} | {name} | {' / '.join(f'{v:.1f}' for v in jax_rates)} |"
+            for mode in args.modes:
+                rates = results[(algo, name, mode)]
+                ratio = statistics.median(rates) / statistics.median(jax_rates)
+                tag = " (compiled)" if compiled[(algo, name, mode)] and mode == "default" else ""
+                row += f" {' / '.join(f'{v:.1f}' for v in rates)}{tag} | {ratio:.2f}x |"
+            print(row)
+    print("\nfirst update (s; compilation included): " + ", ".join(
+        f"{a} {n} {m} {v:.1f}" for (a, n, m), v in firsts.items()))
 
 
 def measure_evaluation(n_envs_list: List[int], device: str, episodes: int = 20) -> None:
