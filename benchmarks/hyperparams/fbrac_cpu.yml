@@ -1,0 +1,21 @@
+# CPU configuration for FBRAC: cube-single task2 with 3 x 256 networks, 30K updates on a generated
+# 100-episode play dataset (the side-by-side settings of docs/algorithms.md's reference comparison).
+# alpha 10: the agent's default (no reference command for cube-single).
+
+cube-single-singletask-task2-v0:
+  n_timesteps: 30000
+  policy: MlpPolicy
+  policy_kwargs: "dict(net_arch=[256, 256, 256])"
+  alpha: 10.0
+  n_critics: 2
+  flow_steps: 10
+  q_agg: mean
+  normalize_q_loss: false
+  batch_size: 256
+  gamma: 0.99
+  dataset_type: play
+  dataset_episodes: 100
+  dataset_episode_length: 1001
+  eval_freq: 5000
+  n_eval_episodes: 20
+  n_eval_envs: 10
