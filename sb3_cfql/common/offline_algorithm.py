@@ -67,6 +67,10 @@ AUTO_COMPILE_DEVICES: Tuple[str, ...] = ("cpu",)
 #: ``torch_compile="auto"`` compiles only a ``learn`` call of at least this many updates: the compilation
 #: (30-200 s on 2 CPU cores, less from inductor's disk cache) is repaid after about 2,000-9,000 updates
 AUTO_COMPILE_MIN_UPDATES = 20_000
+#: ``torch.compile`` arguments of ``torch_compile="auto"`` by device type. CPU: inductor's C++ wrapper calls
+#: the graph's ~100 kernels from generated C++ instead of Python (paired windows: +5-9% updates/s for FQL
+#: 3 x 256, +3-6% for CFQL; README, "Speed")
+AUTO_COMPILE_OPTIONS: Dict[str, Dict[str, Any]] = {"cpu": dict(options={"cpp_wrapper": True})}
 
 
 class NonFiniteLossError(FloatingPointError):
@@ -116,8 +120,9 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
     :param torch_compile: compile the loss computation (forward and backward) with ``torch.compile``
         (inductor). "auto" (default): compile the training updates of a ``learn`` call of at least
         ``AUTO_COMPILE_MIN_UPDATES`` updates on a device of ``AUTO_COMPILE_DEVICES`` when a C++ compiler is
-        found, eager otherwise (shorter runs, ``_update`` outside ``learn``, validation); a compilation that
-        fails warns once and the run goes on eagerly. ``True`` compiles every call with the defaults
+        found (with ``AUTO_COMPILE_OPTIONS``: on CPU inductor's C++ wrapper), eager otherwise (shorter runs,
+        ``_update`` outside ``learn``, validation); a compilation that fails warns once and the run goes on
+        eagerly. ``True`` compiles every call with the defaults
         (``dynamic=False``), a dict passes ``torch.compile`` keyword arguments (e.g.
         ``dict(mode="reduce-overhead")`` on CUDA); a failure then raises. ``False``: eager. The first
         compiled update pays the compilation (inductor caches it on disk), logged as
@@ -529,6 +534,8 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
                 options: Dict[str, Any] = dict(dynamic=False)
                 if isinstance(self.torch_compile, dict):
                     options.update(self.torch_compile)
+                elif self.torch_compile == "auto":
+                    options.update(AUTO_COMPILE_OPTIONS.get(self.device.type, {}))
                 self._compiled_losses = th.compile(_own_code_copy(self.compute_losses), **options)
             fn = self._compiled_losses
             # Tensors, not Python floats: a coefficient on a schedule must not trigger a recompilation per step.
