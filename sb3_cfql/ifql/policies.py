@@ -182,6 +182,8 @@ class IFQLPolicy(OfflinePolicy):
         return self.best_actions(obs, self.fixed_noise.unsqueeze(0).expand(batch, -1, -1))
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        """The best of ``num_samples`` flow samples per state: fresh noises ``N(0, I)`` (default, the reference's
+        evaluation) or the fixed ones (``deterministic=True``)."""
         if deterministic:
             return self.fixed_best_actions(observation)
         batch = _batch_size(observation)
