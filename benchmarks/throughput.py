@@ -225,11 +225,11 @@ def main(argv: Optional[List[str]] = None) -> None:
     parser.add_argument("--jax-python", default=None, help="the Python that has jax, flax and optax (default: this one)")
     parser.add_argument("--rounds", type=int, default=2, help="with --jax: alternating rounds of JAX and ours")
     args = parser.parse_args(argv)
-    if args.jax:
-        return side_by_side(args)
 
     if args.threads:
         th.set_num_threads(args.threads)
+    if args.jax:
+        return side_by_side(args)
     devices = args.device or (["cpu", "cuda"] if th.cuda.is_available() else ["cpu"])
     print(f"torch {th.__version__}, threads {th.get_num_threads()}, cores {os.cpu_count()}")
     state_configs = [(name, [int(name.split("x")[1])] * int(name.split("x")[0]), 256) for name in args.nets]

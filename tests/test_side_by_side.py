@@ -16,9 +16,10 @@ def test_side_by_side_table_has_every_round_and_the_ratio_of_the_medians(monkeyp
         return dict(updates_per_s=10.0 * len(calls), first_update_s=1.0, jax="0.0")
 
     monkeypatch.setattr(throughput, "jax_measure", fake_jax)
-    throughput.main(["--jax", "--threads", "1", "--nets", "1x16", "--algos", "fql", "cfql", "--modes", "eager",
+    throughput.main(["--jax", "--threads", "2", "--nets", "1x16", "--algos", "fql", "cfql", "--modes", "eager",
                      "--rounds", "2", "--windows", "1", "--window-updates", "2", "--warmup", "1"])
     out = capsys.readouterr().out
+    assert "threads 2," in out.splitlines()[0]  # ours runs on the thread count JAX is given
     assert calls == [("fql", "1x16"), ("cfql", "1x16")] * 2  # alternating rounds, JAX before ours each time
     rows = [line for line in out.splitlines() if line.startswith("| fql") or line.startswith("| cfql")]
     assert len(rows) == 2
