@@ -59,7 +59,9 @@ class IFQL(OfflineAlgorithm):
     :param confounder: a confounder applied to the offline observations (``docs/datasets.md``)
     :param storage_device: where the offline frames live ("cpu" or "cuda")
     :param check_finite: stop with ``NonFiniteLossError`` when a loss becomes NaN/inf
-    :param torch_compile: compile the loss computation with ``torch.compile`` (``True`` or a dict of arguments)
+    :param torch_compile: "auto" (default): compile the updates of a long ``learn`` call when a C++ compiler is
+        present, eager otherwise (see :class:`~sb3_cfql.common.offline_algorithm.OfflineAlgorithm`); ``True``,
+        ``False`` or a dict of ``torch.compile`` arguments
     :param precision: "fp32" (default) or "bf16" (autocast for the matmuls)
     :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``layer_norm``, ``actor_layer_norm``,
         ``features_extractor_class``, ...)
@@ -106,7 +108,7 @@ class IFQL(OfflineAlgorithm):
         confounder: Any = None,
         storage_device: str = "cpu",
         check_finite: bool = True,
-        torch_compile: Union[bool, Dict[str, Any]] = False,
+        torch_compile: Union[bool, str, Dict[str, Any]] = "auto",
         precision: str = "fp32",
         policy_kwargs: Optional[Dict[str, Any]] = None,
         stats_window_size: int = 100,
