@@ -211,7 +211,7 @@ class CausalValueFlows(CausalObjective, ValueFlows):
         confounder: Any = None,
         storage_device: str = "cpu",
         check_finite: bool = True,
-        torch_compile: Union[bool, Dict[str, Any]] = False,
+        torch_compile: Union[bool, str, Dict[str, Any]] = "auto",
         precision: str = "fp32",
         policy_kwargs: Optional[Dict[str, Any]] = None,
         stats_window_size: int = 100,
