@@ -92,7 +92,10 @@ class ValueFlows(OfflineAlgorithm):
     :param confounder: a confounder applied to the offline observations (``docs/datasets.md``)
     :param storage_device: where the offline frames live ("cpu" or "cuda")
     :param check_finite: stop with ``NonFiniteLossError`` when a loss becomes NaN/inf
-    :param torch_compile: compile the loss computation with ``torch.compile`` (``True`` or a dict of arguments)
+    :param torch_compile: "auto" (default): compile the updates of a long ``learn`` call when a C++ compiler is
+        present, eager otherwise (see :class:`~sb3_cfql.common.offline_algorithm.OfflineAlgorithm`); ``True``,
+        ``False`` or a dict of ``torch.compile`` arguments. The Euler loops and the forward-mode Jacobian
+        compile into one graph; the first compiled update takes minutes on a CPU
     :param precision: "fp32" (default) or "bf16" (autocast for the matmuls)
     :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...)
     :param stats_window_size: window size for the rollout logging (online)
@@ -155,7 +158,7 @@ class ValueFlows(OfflineAlgorithm):
         confounder: Any = None,
         storage_device: str = "cpu",
         check_finite: bool = True,
-        torch_compile: Union[bool, Dict[str, Any]] = False,
+        torch_compile: Union[bool, str, Dict[str, Any]] = "auto",
         precision: str = "fp32",
         policy_kwargs: Optional[Dict[str, Any]] = None,
         stats_window_size: int = 100,
@@ -299,10 +302,14 @@ class ValueFlows(OfflineAlgorithm):
         weight = th.sigmoid(-self.confidence_weight_temp / sigma) + 0.5
         return weight.detach(), sigma.detach()
 
-    def bootstrapped_returns(self, batch: ReplayBufferSamples, next_returns: th.Tensor) -> th.Tensor:
-        """``r + gamma * m * ret_agg_k Z_k``, ``(B,)``, for next-state returns ``Z_k`` (``(K, B)``)."""
+    def bootstrap(self, batch: ReplayBufferSamples, next_value: th.Tensor) -> th.Tensor:
+        """``r + gamma * m * z``, ``(B,)``, for a next-state value ``z`` (``(B,)``)."""
         masks = 1.0 - batch.dones.squeeze(-1)
-        return batch.rewards.squeeze(-1) + self.discount(batch) * masks * aggregate(next_returns, self.ret_agg)
+        return batch.rewards.squeeze(-1) + self.discount(batch) * masks * next_value
+
+    def bootstrapped_returns(self, batch: ReplayBufferSamples, next_returns: th.Tensor) -> th.Tensor:
+        """``y = r + gamma * m * ret_agg_k Z_k``, ``(B,)``, for next-state returns ``Z_k`` (``(K, B)``)."""
+        return self.bootstrap(batch, aggregate(next_returns, self.ret_agg))
 
     def bcfm_loss(
         self, critic_features: th.Tensor, actions: th.Tensor, returns: th.Tensor, noise: th.Tensor, times: th.Tensor
@@ -373,7 +380,7 @@ class ValueFlows(OfflineAlgorithm):
             n = times.shape[0]
             returns = self.bootstrapped_returns(batch, both[:, :n])
             noisy_next = aggregate(both[:, n:], self.ret_agg)  # z'_t
-            noisy_returns = self.bootstrapped_returns(batch, noisy_next.unsqueeze(0))  # r + gamma m z'_t
+            noisy_returns = self.bootstrap(batch, noisy_next)  # z_t = r + gamma m z'_t
             target_velocity = aggregate(
                 target.forward_features(target_next_features, noisy_next.unsqueeze(-1), times, next_actions).float(), self.ret_agg
             )
