@@ -9,6 +9,8 @@ the ratio to this machine's GEMM rate.
     python -m benchmarks.throughput --modes eager compile bf16 compile+bf16   # the explicit modes
     python -m benchmarks.throughput --threads 2 --nets 3x256 4x512 --algos fql cfql --jax \
         --jax-python /path/to/jax-venv/bin/python        # side by side with benchmarks/jax_fql.py, one table
+    python -m benchmarks.throughput --threads 2 --nets 3x256 --jax --jax-python /path/to/jax-venv/bin/python \
+        --ref-agents /path/to/value-flows                # every algorithm; baselines against the authors' agents
 
 Each configuration runs full updates (``_update``: every loss, backward, Polyak, Adam) on random
 batches of the cube-single shapes (state: 28-dim observations, 5-dim actions; pixels: 3 stacked 64x64 RGB
@@ -23,10 +25,15 @@ the warm-up, not in the timed windows, and is printed as "1st upd s"), ``bf16``
 (``precision="bf16"``: matmuls under bfloat16 autocast) and ``compile+bf16``; on CUDA also ``graphs`` and ``graphs+bf16`` (compiled with
 ``mode="reduce-overhead"``: CUDA graphs). FLOPs are counted on the eager model (the same arithmetic).
 
-``--jax`` times the JAX update of ``benchmarks/jax_fql.py`` (FQL and CFQL only) in the same run, in a separate
-process started with ``--jax-python`` (a Python with jax, flax and optax: JAX is no dependency of the package),
-with the same thread count, alternating with ours over ``--rounds`` rounds, and ends with one table: the JAX
-and our updates/s of every round and the ratio of the medians.
+``--jax`` times a JAX update of each algorithm in the same run, in a separate process started with
+``--jax-python`` (a Python with jax, flax and optax: JAX is no dependency of the package), with the same thread
+count, alternating with ours over ``--rounds`` rounds, and ends with one table: the JAX and our updates/s of
+every round, the ratio of the medians, and which JAX side the row used. FQL and CFQL run our JAX writing of
+their updates (``benchmarks/jax_fql.py``); the baselines run the authors' JAX agents
+(``benchmarks/jax_reference.py``) from a checkout of github.com/chongyi-zheng/value-flows given with
+``--ref-agents`` (it stays outside this repository); Causal Value Flows, which has no public reference, runs
+against the Value Flows agent ("value_flows (ref)"). Without ``--algos``, ``--jax`` compares FQL and CFQL, and
+every algorithm when ``--ref-agents`` is given.
 """
 
 from __future__ import annotations
@@ -47,6 +54,7 @@ import torch as th
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from torch.utils.flop_counter import FlopCounterMode
 
+from benchmarks.jax_reference import REFERENCE_AGENTS
 from sb3_cfql import ALGOS, get_algo
 from sb3_cfql.common.offline_algorithm import OfflineAlgorithm
 
@@ -216,13 +224,18 @@ def main(argv: Optional[List[str]] = None) -> None:
     parser.add_argument("--window-updates", type=int, default=10, help="updates per timed window")
     parser.add_argument("--warmup", type=int, default=5, help="untimed updates first")
     parser.add_argument("--pixel-batches", type=int, nargs="*", default=[256, 32])
-    parser.add_argument("--algos", nargs="*", default=list(ALGOS), choices=list(ALGOS), help="registered algorithms (default: all)")
+    parser.add_argument("--algos", nargs="*", default=None, choices=list(ALGOS),
+                        help="registered algorithms (default: all; with --jax, those it has a JAX side for)")
     parser.add_argument("--modes", nargs="*", default=["default"], choices=list(MODES), help="precision/compile modes")
     parser.add_argument("--nets", nargs="*", default=["4x512", "3x256", "2x64"], help="state network sizes")
     parser.add_argument("--eval", action="store_true", help="also measure evaluation episodes/s (cube-single env)")
     parser.add_argument("--eval-envs", type=int, nargs="*", default=[1, 4, 10])
-    parser.add_argument("--jax", action="store_true", help="also time benchmarks/jax_fql.py (FQL, CFQL) in this run")
+    parser.add_argument("--jax", action="store_true",
+                        help="also time a JAX update in this run (benchmarks/jax_fql.py: FQL, CFQL; with --ref-agents "
+                             "benchmarks/jax_reference.py: the baselines)")
     parser.add_argument("--jax-python", default=None, help="the Python that has jax, flax and optax (default: this one)")
+    parser.add_argument("--ref-agents", default=None, metavar="DIR",
+                        help="with --jax: a checkout of github.com/chongyi-zheng/value-flows (the baselines' JAX agents)")
     parser.add_argument("--rounds", type=int, default=2, help="with --jax: alternating rounds of JAX and ours")
     args = parser.parse_args(argv)
 
@@ -230,6 +243,8 @@ def main(argv: Optional[List[str]] = None) -> None:
         th.set_num_threads(args.threads)
     if args.jax:
         return side_by_side(args)
+    if args.algos is None:
+        args.algos = list(ALGOS)
     devices = args.device or (["cpu", "cuda"] if th.cuda.is_available() else ["cpu"])
     print(f"torch {th.__version__}, threads {th.get_num_threads()}, cores {os.cpu_count()}")
     state_configs = [(name, [int(name.split("x")[1])] * int(name.split("x")[0]), 256) for name in args.nets]
@@ -275,30 +290,67 @@ def main(argv: Optional[List[str]] = None) -> None:
         measure_evaluation(args.eval_envs, devices[0])
 
 
-def jax_measure(python: str, algo: str, net: str, threads: Optional[int], windows: int, window_updates: int, warmup: int) -> Dict[str, float]:
-    """One ``benchmarks.jax_fql`` measurement in a fresh process (its JSON line)."""
-    command = [python, "-m", "benchmarks.jax_fql", "--json", "--nets", net, "--algos", algo, "--windows", str(windows),
-               "--window-updates", str(window_updates), "--warmup", str(warmup)]
+def jax_side(algo: str) -> str:
+    """Which JAX update ``--jax`` times for ``algo``: our JAX writing of it or the authors' agent."""
+    if algo in JAX_ALGOS:
+        return "ours in JAX (jax_fql.py)"
+    agent = REFERENCE_AGENTS[algo]
+    stand_in = f", {agent} (ref)" if agent != algo else ""
+    return f"authors' agents/{agent}.py{stand_in}"
+
+
+def jax_script(algo: str, ref_agents: Optional[str] = None) -> List[str]:
+    """The module (and its arguments) that times ``algo`` in JAX: ``benchmarks.jax_fql`` for FQL and CFQL,
+    else ``benchmarks.jax_reference`` on the authors' agents in ``ref_agents`` (refused without it)."""
+    if algo in JAX_ALGOS:
+        return ["-m", "benchmarks.jax_fql"]
+    if algo not in REFERENCE_AGENTS:
+        raise SystemExit(f"--jax has no JAX update for {algo}")
+    if not ref_agents:
+        raise SystemExit(f"--jax times {algo} against the authors' JAX agent: give --ref-agents DIR, a checkout "
+                         f"of github.com/chongyi-zheng/value-flows (or compare {', '.join(JAX_ALGOS)} only)")
+    return ["-m", "benchmarks.jax_reference", "--agents-dir", str(ref_agents)]
+
+
+def jax_command(
+    python: str, algo: str, net: str, threads: Optional[int], windows: int, window_updates: int, warmup: int,
+    ref_agents: Optional[str] = None,
+) -> List[str]:
+    """The command line of one JAX measurement (one JSON line on stdout)."""
+    command = [python, *jax_script(algo, ref_agents), "--json", "--nets", net, "--algos", algo, "--windows",
+               str(windows), "--window-updates", str(window_updates), "--warmup", str(warmup)]
     if threads:
         command += ["--threads", str(threads)]
+    return command
+
+
+def jax_measure(
+    python: str, algo: str, net: str, threads: Optional[int], windows: int, window_updates: int, warmup: int,
+    ref_agents: Optional[str] = None,
+) -> Dict[str, float]:
+    """One JAX measurement (``jax_command``) in a fresh process: its JSON line."""
+    command = jax_command(python, algo, net, threads, windows, window_updates, warmup, ref_agents)
     root = pathlib.Path(__file__).resolve().parent.parent
     done = subprocess.run(command, cwd=root, capture_output=True, text=True, check=False)
     lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
     if done.returncode != 0 or not lines:
-        raise SystemExit(f"benchmarks.jax_fql failed ({' '.join(command)}):\n{done.stderr[-2000:]}")
+        raise SystemExit(f"{command[2]} failed ({' '.join(command)}):\n{done.stderr[-2000:]}")
     return json.loads(lines[-1])
 
 
 def side_by_side(args: argparse.Namespace) -> None:
     """``--jax``: for each round, network and algorithm, the JAX update (a fresh process) then ours in every
     mode, so that both see the same machine state; then one table of all rounds with the ratios."""
-    algos = [a for a in args.algos if a in JAX_ALGOS]
-    if not algos:
-        raise SystemExit(f"--jax compares {', '.join(JAX_ALGOS)} only")
+    if args.algos is None:
+        algos = [a for a in ALGOS if a in JAX_ALGOS or (args.ref_agents and a in REFERENCE_AGENTS)]
+    else:
+        algos = list(dict.fromkeys(args.algos))
+    for algo in algos:  # refuse before anything is timed
+        jax_script(algo, args.ref_agents)
     python = args.jax_python or sys.executable
     device = th.device((args.device or ["cpu"])[0])
     print(f"torch {th.__version__}, threads {th.get_num_threads()}, cores {os.cpu_count()}, device {device}; "
-          f"JAX: {python}")
+          f"JAX: {python}" + (f"; authors' agents: {args.ref_agents}" if args.ref_agents else ""))
     results: Dict[tuple, List[float]] = {}
     firsts: Dict[tuple, float] = {}
     compiled: Dict[tuple, bool] = {}
@@ -306,30 +358,35 @@ def side_by_side(args: argparse.Namespace) -> None:
         for name in args.nets:
             arch = [int(name.split("x")[1])] * int(name.split("x")[0])
             for algo in algos:
-                r = jax_measure(python, algo, name, args.threads, args.windows, args.window_updates, args.warmup)
+                r = jax_measure(python, algo, name, args.threads, args.windows, args.window_updates, args.warmup,
+                                ref_agents=args.ref_agents)
                 results.setdefault((algo, name, "jax"), []).append(r["updates_per_s"])
                 firsts.setdefault((algo, name, "jax"), r["first_update_s"])
-                print(f"round {round_index + 1} {algo:5} {name:6} jax {r['jax']:8} {r['updates_per_s']:8.2f} updates/s", flush=True)
+                print(f"round {round_index + 1} {algo:18} {name:6} jax {r['jax']:8} {r['updates_per_s']:8.2f} updates/s", flush=True)
                 for mode in args.modes:
                     ours = measure(algo, arch, 256, False, device, args.windows, args.window_updates, args.warmup, mode=mode)
                     results.setdefault((algo, name, mode), []).append(ours["updates_per_s"])
                     firsts.setdefault((algo, name, mode), ours["first_update_s"])
                     compiled[(algo, name, mode)] = ours["compiled"]
-                    print(f"round {round_index + 1} {algo:5} {name:6} ours {mode:12} {ours['updates_per_s']:8.2f} updates/s", flush=True)
+                    print(f"round {round_index + 1} {algo:18} {name:6} ours {mode:12} {ours['updates_per_s']:8.2f} updates/s", flush=True)
     print(f"\nupdates/s at batch 256, {th.get_num_threads()} threads, rounds separated by '/'; ratio = median ours / median JAX")
-    header = f"| algo | net | JAX (jit) |" + "".join(f" ours, {m} | ratio |" for m in args.modes)
+    header = f"| algo | net | JAX side | JAX (jit) |" + "".join(f" ours, {m} | ratio |" for m in args.modes)
     print(header)
-    print("|" + "---|" * (3 + 2 * len(args.modes)))
+    print("|" + "---|" * (4 + 2 * len(args.modes)))
     for name in args.nets:
         for algo in algos:
             jax_rates = results[(algo, name, "jax")]
-            row = f"| {algo} | {name} | {' / '.join(f'{v:.1f}' for v in jax_rates)} |"
+            row = f"| {algo} | {name} | {jax_side(algo)} | {' / '.join(f'{v:.1f}' for v in jax_rates)} |"
             for mode in args.modes:
                 rates = results[(algo, name, mode)]
                 ratio = statistics.median(rates) / statistics.median(jax_rates)
                 tag = " (compiled)" if compiled[(algo, name, mode)] and mode == "default" else ""
                 row += f" {' / '.join(f'{v:.1f}' for v in rates)}{tag} | {ratio:.2f}x |"
             print(row)
+    if any(a not in JAX_ALGOS for a in algos):
+        print("\nJAX side: 'ours in JAX' is benchmarks/jax_fql.py (our JAX writing of the FQL/CFQL update); "
+              "'authors'' is the agent of the Value Flows code (benchmarks/jax_reference.py), its get_config() "
+              "defaults with the row's hidden sizes; '(ref)' marks a stand-in (no public reference of that algorithm)")
     print("\nfirst update (s; compilation included): " + ", ".join(
         f"{a} {n} {m} {v:.1f}" for (a, n, m), v in firsts.items()))
 
