@@ -1,11 +1,11 @@
-"""The compiled path's network pieces compute what the eager ones do: the sigmoid form of the tanh GELU
-and the Linear whose bias add is left for inductor to fuse."""
+"""The compiled path's network pieces compute what the eager ones do: the tanh GELU with the rational tanh
+(and its forward-mode sigmoid form), and the Linear whose bias add is left for inductor to fuse."""
 
 import pytest
 import torch as th
 import torch.nn.functional as F
 
-from sb3_cfql.common.networks import EnsembleLinear, Linear, TanhGELU
+from sb3_cfql.common.networks import EnsembleLinear, EnsembleMLP, Linear, TanhGELU, rational_tanh
 from tests.test_reproducibility import needs_compiler
 
 
@@ -56,3 +56,35 @@ def test_sigmoid_form_is_the_tanh_formula(x):
     t = th.tensor([x], dtype=th.float64)
     u = (2.0 / th.pi) ** 0.5 * (t + 0.044715 * t**3)
     assert th.allclose(t * th.sigmoid(2 * u), 0.5 * t * (1 + th.tanh(u)), rtol=1e-12, atol=1e-12)
+
+
+def test_rational_tanh_is_within_float32_rounding_of_tanh():
+    u = th.linspace(-12.0, 12.0, 480_001)
+    err = (rational_tanh(u).double() - th.tanh(u.double())).abs()
+    assert err.max() < 4e-7  # the approximation XLA's CPU backend evaluates for float32 tanh
+    assert (rational_tanh(u).abs() <= 1.0).all()
+
+
+@needs_compiler
+def test_compiled_gelu_slope_follows_the_exact_slope():
+    x = (th.randn(20_000, dtype=th.float64) * 4).requires_grad_(True)
+    F.gelu(x, approximate="tanh").sum().backward()
+    x32 = x.detach().float().requires_grad_(True)
+    th.compile(lambda v: TanhGELU()(v).sum(), dynamic=False)(x32).backward()
+    assert (x32.grad.double() - x.grad).abs().max() < 1e-5
+
+
+@needs_compiler
+def test_compiled_forward_mode_gelu_network_follows_the_eager_jvp():
+    """A network built with ``forward_ad`` (Value Flows' return fields) can be differentiated by
+    ``torch.func.jvp`` inside a compiled graph; the tangent follows the eager one."""
+    from torch.func import jvp
+
+    th.manual_seed(0)
+    net = EnsembleMLP(2, 6, [32, 32], 1, forward_ad=True)
+    z = th.randn(2, 40, 6)
+
+    def tangent(v):
+        return jvp(net, (v,), (th.ones_like(v),))[1]
+
+    th.testing.assert_close(th.compile(tangent, dynamic=False)(z), tangent(z), rtol=1e-5, atol=1e-5)

@@ -19,29 +19,86 @@ from torch import nn
 LAYER_NORM_EPS = 1e-6
 
 
-_TWO_SQRT_2_OVER_PI = 2.0 * math.sqrt(2.0 / math.pi)
+_SQRT_2_OVER_PI = math.sqrt(2.0 / math.pi)
+#: tanh's rational approximation ``u P(u^2) / Q(u^2)`` on ``[-7.9053, 7.9053]`` (outside it float32 tanh is +-1),
+#: the one Eigen and XLA's CPU backend evaluate for float32 ``tanh`` (so also the reference's ``nn.gelu``):
+#: odd numerator coefficients of ``u, u^3, ..., u^13`` and even denominator ones of ``1, u^2, ..., u^6``.
+_TANH_CLAMP = 7.90531110763549805
+_TANH_P = (4.89352455891786e-03, 6.37261928875436e-04, 1.48572235717979e-05, 5.12229709037114e-08,
+           -8.60467152213735e-11, 2.00018790482477e-13, -2.76076847742355e-16)
+_TANH_Q = (4.89352518554385e-03, 2.26843463243900e-03, 1.18534705686654e-04, 1.19825839466702e-06)
+
+
+def rational_tanh(u: th.Tensor) -> th.Tensor:
+    """``tanh(u)`` as Eigen's and XLA's CPU float32 rational approximation (Horner form): multiplies, adds
+    and one division, which inductor compiles to far cheaper CPU loops than a vectorised ``exp``/``tanh``.
+    Within 3.3e-7 of the exact tanh (float32's own tanh: 5e-8)."""
+    u = u.clamp(-_TANH_CLAMP, _TANH_CLAMP)
+    u2 = u * u
+    p = u2 * _TANH_P[6] + _TANH_P[5]
+    for coef in reversed(_TANH_P[:5]):
+        p = p * u2 + coef
+    q = u2 * _TANH_Q[3] + _TANH_Q[2]
+    for coef in reversed(_TANH_Q[:2]):
+        q = q * u2 + coef
+    return u * p / q
+
+
+class _CompiledTanhGELU(th.autograd.Function):
+    """``0.5 x (1 + tanh(sqrt(2/pi) (x + 0.044715 x^3)))`` with :func:`rational_tanh`, and its derivative
+    written out for the backward, ``0.5 (1 + t) + 0.5 x (1 - t^2) sqrt(2/pi) (1 + 3 * 0.044715 x^2)``; only ``x``
+    is saved, ``t`` is recomputed (no ``exp`` anywhere). No forward mode: dynamo cannot trace a custom ``jvp``."""
+
+    @staticmethod
+    def forward(x: th.Tensor) -> th.Tensor:
+        return 0.5 * x * (1.0 + rational_tanh(_SQRT_2_OVER_PI * (x + 0.044715 * (x * x * x))))
+
+    @staticmethod
+    def setup_context(ctx, inputs, output) -> None:  # type: ignore[no-untyped-def]
+        (x,) = inputs
+        ctx.save_for_backward(x)
+
+    @staticmethod
+    def derivative(x: th.Tensor) -> th.Tensor:
+        x2 = x * x
+        t = rational_tanh(_SQRT_2_OVER_PI * (x + 0.044715 * (x2 * x)))
+        return 0.5 * (1.0 + t) + (0.5 * _SQRT_2_OVER_PI) * x * (1.0 - t * t) * (1.0 + 3.0 * 0.044715 * x2)
+
+    @staticmethod
+    def backward(ctx, grad: th.Tensor) -> th.Tensor:  # type: ignore[no-untyped-def]
+        (x,) = ctx.saved_tensors
+        return grad * _CompiledTanhGELU.derivative(x)
 
 
 class TanhGELU(nn.GELU):
     """GELU, tanh approximation (Flax's default ``nn.gelu``), ``0.5 x (1 + tanh(sqrt(2/pi) (x + 0.044715 x^3)))``.
 
-    Eager: ``F.gelu(x, approximate="tanh")``. Under ``torch.compile``: the same function written as
-    ``x * sigmoid(2 sqrt(2/pi) (x + 0.044715 x^3))`` (since ``(1 + tanh(u)) / 2 = sigmoid(2u)``), which
-    inductor fuses into cheaper CPU loops than its vectorised ``tanh`` (a compiled 3 x 256 FQL update:
-    +27% updates/s in paired windows). Both agree to float32 rounding (max abs difference ~5e-7).
+    Eager: ``F.gelu(x, approximate="tanh")``. Under ``torch.compile``: the same function with tanh evaluated
+    as XLA's CPU backend evaluates it (:func:`rational_tanh`) and its derivative written out, which inductor
+    fuses into loops of multiplies and adds with one division (a compiled 3 x 256 FQL update: about +8%
+    updates/s in paired runs over the ``sigmoid`` form below, itself +27% over the vectorised ``tanh``).
+    With ``forward_ad`` (a network differentiated by ``torch.func.jvp`` inside a compiled graph, which a
+    custom derivative cannot be) the compiled form is ``x * sigmoid(2 sqrt(2/pi) (x + 0.044715 x^3))``
+    (``(1 + tanh(u)) / 2 = sigmoid(2u)``), differentiated by autograd in either mode.
+    Eager and compiled agree to float32 rounding (max abs difference ~1e-6 in value, ~4e-6 in slope).
+
+    :param forward_ad: the compiled form must support forward-mode differentiation
     """
 
-    def __init__(self) -> None:
+    def __init__(self, forward_ad: bool = False) -> None:
         super().__init__(approximate="tanh")
+        self.forward_ad = forward_ad
 
     def forward(self, x: th.Tensor) -> th.Tensor:
         if th.compiler.is_compiling():
-            return x * th.sigmoid(_TWO_SQRT_2_OVER_PI * (x + 0.044715 * (x * x * x)))
+            if self.forward_ad:
+                return x * th.sigmoid((2.0 * _SQRT_2_OVER_PI) * (x + 0.044715 * (x * x * x)))
+            return _CompiledTanhGELU.apply(x)
         return F.gelu(x, approximate="tanh")
 
 
-def gelu_tanh() -> nn.Module:
-    return TanhGELU()
+def gelu_tanh(forward_ad: bool = False) -> nn.Module:
+    return TanhGELU(forward_ad)
 
 
 class Linear(nn.Linear):
@@ -135,10 +192,17 @@ class EnsembleMLP(nn.Module):
     :param hidden_dims: hidden widths
     :param out_dim: output width
     :param layer_norm: LayerNorm after each hidden activation (the reference critic uses it)
+    :param forward_ad: the network is differentiated by ``torch.func.jvp`` (see :class:`TanhGELU`)
     """
 
     def __init__(
-        self, n_members: int, in_dim: int, hidden_dims: Sequence[int], out_dim: int, layer_norm: bool = True
+        self,
+        n_members: int,
+        in_dim: int,
+        hidden_dims: Sequence[int],
+        out_dim: int,
+        layer_norm: bool = True,
+        forward_ad: bool = False,
     ):
         super().__init__()
         self.n_members = n_members
@@ -150,7 +214,7 @@ class EnsembleMLP(nn.Module):
             self.norms.append(EnsembleLayerNorm(n_members, width) if layer_norm else nn.Identity())
             last = width
         self.out = EnsembleLinear(n_members, last, out_dim)
-        self.act = gelu_tanh()
+        self.act = gelu_tanh(forward_ad)
 
     def forward(self, x: th.Tensor, detach_params: bool = False) -> th.Tensor:
         """:param detach_params: evaluate with the parameters cut from the graph, so that gradients

@@ -166,7 +166,10 @@ class ValueFlowsPolicy(OfflinePolicy):
         enc = self.make_encoder()
         self.critic = ReturnFields(
             enc,
-            EnsembleMLP(self.n_critics, 1 + 1 + enc.features_dim + act, arch["critic"], 1, layer_norm=self.value_layer_norm),
+            EnsembleMLP(
+                self.n_critics, 1 + 1 + enc.features_dim + act, arch["critic"], 1, layer_norm=self.value_layer_norm,
+                forward_ad=True,  # differentiated by torch.func.jvp (the confidence weight)
+            ),
             obs_space,
             scale,
         )
