@@ -334,3 +334,19 @@ def test_pixel_agent_online_stores_frame_stacks(tmp_path):
     for start in (0, 10):
         np.testing.assert_array_equal(obs[start, :3], obs[start, 3:6])
         np.testing.assert_array_equal(obs[start, 3:6], obs[start, 6:])
+
+
+def test_a_long_online_run_compiles_by_the_offline_rule(offline, env, monkeypatch):
+    """``torch_compile="auto"``: ``learn_online`` decides from the number of updates it will take, as the
+    offline ``learn`` does (``gradient_steps`` per ``train_freq`` env steps after ``learning_starts``)."""
+    model = state_model(offline, env, learning_starts=10, train_freq=2, gradient_steps=3)
+    assert model.expected_online_updates(30) == (30 - 10) // 2 * 3
+    assert model.expected_online_updates(5) == 0
+    model.gradient_steps = -1
+    assert model.expected_online_updates(30) == 20
+    model.gradient_steps = 3
+    chosen = []
+    monkeypatch.setattr(model, "_choose_compile", lambda n: chosen.append(n) or False)
+    model.learn_online(30)
+    assert chosen == [30]  # learning_starts counts from the phase start: 10 of the 30 steps
+    assert model._n_updates == 30

@@ -118,7 +118,7 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
     :param storage_device: where the offline frames live ("cpu", or "cuda" to keep uint8 frames on the GPU)
     :param check_finite: stop with ``NonFiniteLossError`` when a loss becomes NaN/inf (one host sync per step)
     :param torch_compile: compile the loss computation (forward and backward) with ``torch.compile``
-        (inductor). "auto" (default): compile the training updates of a ``learn`` call of at least
+        (inductor). "auto" (default): compile the training updates of a ``learn`` (or ``learn_online``) call of at least
         ``AUTO_COMPILE_MIN_UPDATES`` updates on a device of ``AUTO_COMPILE_DEVICES`` when a C++ compiler is
         found (with ``AUTO_COMPILE_OPTIONS``: on CPU inductor's C++ wrapper), eager otherwise (shorter runs,
         ``_update`` outside ``learn``, validation); a compilation that fails warns once and the run goes on

@@ -34,7 +34,7 @@ from typing import Any, ContextManager, Dict, List, Optional, Tuple, TypeVar, Un
 import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.type_aliases import MaybeCallback
+from stable_baselines3.common.type_aliases import MaybeCallback, TrainFrequencyUnit
 
 SelfOnline = TypeVar("SelfOnline", bound="OnlineMixin")
 
@@ -103,6 +103,7 @@ class OnlineMixin:
             self.online_start_timesteps = self.num_timesteps
         self.online_objective = objective
         self._online_learning = True
+        self._choose_compile(self.expected_online_updates(total_timesteps))  # type: ignore[attr-defined]
         try:
             # SB3's OffPolicyAlgorithm.learn (the algorithm's own learn is the offline loop, skipped on purpose).
             super().learn(  # type: ignore[misc]
@@ -116,6 +117,22 @@ class OnlineMixin:
         finally:
             self._online_learning = False
         return self
+
+    def expected_online_updates(self, total_timesteps: int) -> int:
+        """The number of updates a ``learn_online(total_timesteps)`` call takes at most (``torch_compile="auto"``
+        compiles a long one, as the offline ``learn``): ``gradient_steps`` per ``train_freq`` steps of all envs
+        after ``learning_starts`` (per episode of ``train_freq``: counted as if every episode were one step).
+
+        :param total_timesteps: environment steps of the call (summed over the envs)
+        :return: the number of updates
+        """
+        steps = max(0, int(total_timesteps) - int(self.learning_starts))
+        if self.gradient_steps < 0:  # as many updates as environment steps collected
+            return steps
+        frequency = max(1, int(self.train_freq.frequency))
+        if self.train_freq.unit == TrainFrequencyUnit.STEP:
+            return steps // (frequency * self.n_envs) * int(self.gradient_steps)
+        return steps // frequency * int(self.gradient_steps)
 
     def _check_objective(self, objective: Optional[str]) -> str:
         if objective is None:
