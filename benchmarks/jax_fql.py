@@ -208,11 +208,9 @@ def main(argv: Optional[List[str]] = None) -> None:
                         help="XLA CPU threads (sets XLA_FLAGS before jax is imported; default: XLA's own)")
     parser.add_argument("--json", action="store_true", help="one JSON line per result (for benchmarks.throughput --jax)")
     args = parser.parse_args(argv)
-    if args.threads:
-        os.environ["XLA_FLAGS"] = (
-            os.environ.get("XLA_FLAGS", "") + f" --xla_cpu_multi_thread_eigen={'true' if args.threads > 1 else 'false'}"
-            f" intra_op_parallelism_threads={args.threads}"
-        ).strip()
+    from benchmarks.jax_reference import set_xla_threads  # imports no jax: the flags must come first
+
+    set_xla_threads(args.threads)
     try:
         import jax
     except ImportError as exc:
