@@ -197,9 +197,11 @@ def test_discrete_actions_are_rejected_naming_the_algorithm(cls):
         cls("MlpPolicy", gym.make("CartPole-v1"))
 
 
+@pytest.mark.slow
 def test_compiled_updates_follow_eager_updates():
     """``torch_compile=True``: the same losses to float32 rounding over 30 updates (both ReBRAC graphs; its Q
-    term is divided by ``mean|q|``, small at initialisation, which amplifies rounding: 5e-3 relative)."""
+    term is divided by ``mean|q|``, small at initialisation, which amplifies rounding: 5e-3 relative). Slow:
+    three graphs compile from a cold cache in about 3 minutes on 2 cores."""
     import shutil
 
     if not (shutil.which("g++") or shutil.which("c++")):

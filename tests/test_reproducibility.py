@@ -88,6 +88,7 @@ def test_compiled_update_does_not_recompile_for_a_decaying_disc_coef():
     assert counters["stats"]["unique_graphs"] - before <= 2, dict(counters["stats"])  # ...the graph did not
 
 
+@pytest.mark.slow  # two compilations: about 1.5 minutes from a cold cache on 2 cores
 @needs_compiler
 def test_each_compiled_model_keeps_its_own_graphs_past_the_recompile_limit():
     """torch.compile keeps a limited number of graphs per code object (8 by default; 1 here): every model
