@@ -208,13 +208,9 @@ def main(argv: Optional[List[str]] = None) -> None:
                         help="XLA CPU threads (sets XLA_FLAGS before jax is imported; default: XLA's own)")
     parser.add_argument("--json", action="store_true", help="one JSON line per result (for benchmarks.throughput --jax)")
     args = parser.parse_args(argv)
-    from benchmarks.jax_reference import set_xla_threads  # imports no jax: the flags must come first
+    from benchmarks.jax_reference import import_jax  # imports no jax at load: the flags must come first
 
-    set_xla_threads(args.threads)
-    try:
-        import jax
-    except ImportError as exc:
-        raise SystemExit("benchmarks.jax_fql needs JAX: pip install jax flax optax") from exc
+    jax = import_jax(args.threads, "benchmarks.jax_fql", "jax flax optax")
     if not args.json:
         print(f"jax {jax.__version__}, devices {jax.devices()}, cores {os.cpu_count()}")
         print(f"{'impl':8} {'algo':5} {'net':6} {'batch':>5} {'updates/s':>10} {'(min-max)':>15} {'1st upd s':>9}")

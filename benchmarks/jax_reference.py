@@ -61,6 +61,16 @@ def set_xla_threads(threads: Optional[int]) -> None:
         ).strip()
 
 
+def import_jax(threads: Optional[int], script: str, packages: str):
+    """``jax``, imported after XLA's thread count is set; a clear exit naming ``script`` without it."""
+    set_xla_threads(threads)
+    try:
+        import jax
+    except ImportError as exc:
+        raise SystemExit(f"{script} needs JAX: pip install {packages}") from exc
+    return jax
+
+
 def random_batch(rng, batch_size: int) -> Dict[str, "object"]:
     """A batch with the keys the reference ``Dataset.sample`` returns for these agents (cube-single shapes)."""
     masks = (rng.uniform(0, 1, batch_size) > 0.01).astype("float32")
@@ -149,11 +159,7 @@ def main(argv: Optional[List[str]] = None) -> None:
     agents_dir = pathlib.Path(args.agents_dir).resolve()
     if not (agents_dir / "agents" / "__init__.py").is_file():
         raise SystemExit(f"--agents-dir {args.agents_dir}: no agents/__init__.py (a value-flows checkout is expected)")
-    set_xla_threads(args.threads)
-    try:
-        import jax
-    except ImportError as exc:
-        raise SystemExit("benchmarks.jax_reference needs JAX: pip install jax flax optax distrax ml_collections") from exc
+    jax = import_jax(args.threads, "benchmarks.jax_reference", "jax flax optax distrax ml_collections")
     if not args.json:
         print(f"jax {jax.__version__}, devices {jax.devices()}, cores {os.cpu_count()}; agents: {agents_dir}")
         print(f"{'impl':8} {'algo':18} {'agent':12} {'net':6} {'batch':>5} {'updates/s':>10} {'(min-max)':>15} {'1st upd s':>9}")
