@@ -350,3 +350,4 @@ def test_a_long_online_run_compiles_by_the_offline_rule(offline, env, monkeypatc
     model.learn_online(30)
     assert chosen == [30]  # learning_starts counts from the phase start: 10 of the 30 steps
     assert model._n_updates == 30
+    assert model.expected_online_updates(30) == 30 // 2 * 3  # the same phase goes on: its warm-up is over

@@ -121,12 +121,14 @@ class OnlineMixin:
     def expected_online_updates(self, total_timesteps: int) -> int:
         """The number of updates a ``learn_online(total_timesteps)`` call takes at most (``torch_compile="auto"``
         compiles a long one, as the offline ``learn``): ``gradient_steps`` per ``train_freq`` steps of all envs
-        after ``learning_starts`` (per episode of ``train_freq``: counted as if every episode were one step).
+        after what is left of ``learning_starts`` in this online phase (per episode of ``train_freq``: counted as
+        if every episode were one step).
 
         :param total_timesteps: environment steps of the call (summed over the envs)
         :return: the number of updates
         """
-        steps = max(0, int(total_timesteps) - int(self.learning_starts))
+        warm_up_left = max(0, int(self.learning_starts) - (self.num_timesteps - self.online_start_timesteps))
+        steps = max(0, int(total_timesteps) - warm_up_left)
         if self.gradient_steps < 0:  # as many updates as environment steps collected
             return steps
         frequency = max(1, int(self.train_freq.frequency))
