@@ -88,3 +88,39 @@ def test_compiled_forward_mode_gelu_network_follows_the_eager_jvp():
         return jvp(net, (v,), (th.ones_like(v),))[1]
 
     th.testing.assert_close(th.compile(tangent, dynamic=False)(z), tangent(z), rtol=1e-5, atol=1e-5)
+
+
+@needs_compiler
+@pytest.mark.parametrize("shared_input", [False, True])
+def test_compiled_width_one_ensemble_head_follows_eager_values_and_gradients(shared_input):
+    """A critic ensemble ends in a layer of width 1, whose weight gradient the compiled path takes from an
+    extern BLAS call: values and every gradient (weights, LayerNorm affines, the input) as in eager mode, and
+    with ``detach_params`` the gradient reaches the input only."""
+    th.manual_seed(0)
+    net = EnsembleMLP(3, 9, [24, 16], 1, layer_norm=True)
+    head_only = EnsembleLinear(3, 9, 1)  # no hidden layer: the (B, in) input is shared by the members
+    x = th.randn(40, 9) if shared_input else th.randn(3, 40, 9)
+    x.requires_grad_(True)
+
+    def run(v, detach_params):
+        return net(v, detach_params), head_only(v, detach_params)
+
+    params = [*net.parameters(), *head_only.parameters()]
+    for detach_params in (False, True):
+        results = []
+        for fn in (run, th.compile(run, dynamic=False)):
+            a, b = fn(x, detach_params)
+            assert a.shape == b.shape == (3, 40, 1)
+            loss = (a * th.linspace(-1, 2, 40).view(1, 40, 1)).square().sum() + b.sin().sum()
+            grads = th.autograd.grad(loss, [x, *params], allow_unused=True)
+            results.append((a.detach(), b.detach(), grads))
+        (a0, b0, g0), (a1, b1, g1) = results
+        th.testing.assert_close(a1, a0, rtol=1e-5, atol=1e-5)
+        th.testing.assert_close(b1, b0, rtol=1e-5, atol=1e-5)
+        assert g1[0] is not None and float(g1[0].abs().sum()) > 0
+        for eager_grad, compiled_grad in zip(g0, g1):
+            assert (eager_grad is None) == (compiled_grad is None)
+            if eager_grad is not None:
+                th.testing.assert_close(compiled_grad, eager_grad, rtol=1e-4, atol=1e-4)
+        if detach_params:
+            assert all(g is None for g in g1[1:])

@@ -141,15 +141,54 @@ class MLP(nn.Module):
         return self.net(x)
 
 
+@th.library.custom_op("sb3_cfql::extern_bmm", mutates_args=())
+def _extern_bmm(a: th.Tensor, b: th.Tensor) -> th.Tensor:
+    """``th.bmm(a, b)`` as an operator inductor calls as it is (a BLAS call), never lowers."""
+    return th.bmm(a, b)
+
+
+@_extern_bmm.register_fake
+def _(a: th.Tensor, b: th.Tensor) -> th.Tensor:
+    return a.new_empty((a.shape[0], a.shape[1], b.shape[2]))
+
+
+class _WidthOneBmm(th.autograd.Function):
+    """``th.bmm(x, w)`` for ``w`` of shape ``(K, in, 1)``, whose weight gradient ``x^T g`` is an extern BLAS call.
+
+    On CPU inductor lowers every bmm with an output width of 1 to a multiply and a sum; for the weight gradient
+    that is a reduction over the batch read with a stride, which inductor fuses with the LayerNorm backward into
+    one slow loop nest (15 of the 33 ms of a compiled 3 x 256 IQL update). The forward product and the input
+    gradient (an outer product) stay inductor's to fuse. Used only under ``torch.compile``; no forward mode."""
+
+    @staticmethod
+    def forward(x: th.Tensor, w: th.Tensor) -> th.Tensor:
+        return th.bmm(x, w)
+
+    @staticmethod
+    def setup_context(ctx, inputs, output) -> None:  # type: ignore[no-untyped-def]
+        ctx.save_for_backward(*inputs)
+
+    @staticmethod
+    def backward(ctx, grad: th.Tensor):  # type: ignore[no-untyped-def]
+        x, w = ctx.saved_tensors
+        grad_x = th.bmm(grad, w.transpose(1, 2)) if ctx.needs_input_grad[0] else None
+        grad_w = _extern_bmm(x.transpose(1, 2), grad) if ctx.needs_input_grad[1] else None
+        return grad_x, grad_w
+
+
 class EnsembleLinear(nn.Module):
     """K independent linear layers applied as one batched matmul.
 
     Input ``(B, in)`` (shared by all members) or ``(K, B, in)``; output ``(K, B, out)``.
+
+    :param forward_ad: the layer is differentiated by ``torch.func.jvp`` (a compiled layer of width 1 then keeps
+        the plain ``bmm``, see :class:`_WidthOneBmm`)
     """
 
-    def __init__(self, n_members: int, in_dim: int, out_dim: int):
+    def __init__(self, n_members: int, in_dim: int, out_dim: int, forward_ad: bool = False):
         super().__init__()
         self.n_members, self.in_dim, self.out_dim = n_members, in_dim, out_dim
+        self.forward_ad = forward_ad
         self.weight = nn.Parameter(th.empty(n_members, in_dim, out_dim))
         self.bias = nn.Parameter(th.zeros(n_members, 1, out_dim))
         bound = math.sqrt(6.0 / (in_dim + out_dim))  # Xavier uniform for each member
@@ -159,10 +198,15 @@ class EnsembleLinear(nn.Module):
         weight, bias = self.weight, self.bias
         if detach_params:
             weight, bias = weight.detach(), bias.detach()
+        compiling = th.compiler.is_compiling()
+        if compiling and self.out_dim == 1 and not self.forward_ad:
+            if x.dim() == 2:
+                x = x.expand(self.n_members, *x.shape)
+            return _WidthOneBmm.apply(x, weight) + bias
         if x.dim() == 2:
             # (B, in) @ (K, in, out) broadcasts to (K, B, out) without materialising K copies of x.
             return th.matmul(x, weight) + bias
-        if th.compiler.is_compiling():
+        if compiling:
             return th.bmm(x, weight) + bias
         return th.baddbmm(bias, x, weight)
 
@@ -213,7 +257,7 @@ class EnsembleMLP(nn.Module):
             self.linears.append(EnsembleLinear(n_members, last, width))
             self.norms.append(EnsembleLayerNorm(n_members, width) if layer_norm else nn.Identity())
             last = width
-        self.out = EnsembleLinear(n_members, last, out_dim)
+        self.out = EnsembleLinear(n_members, last, out_dim, forward_ad=forward_ad)
         self.act = gelu_tanh(forward_ad)
 
     def forward(self, x: th.Tensor, detach_params: bool = False) -> th.Tensor:
