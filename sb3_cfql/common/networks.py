@@ -203,11 +203,16 @@ class EnsembleLinear(nn.Module):
             if x.dim() == 2:
                 x = x.expand(self.n_members, *x.shape)
             return _WidthOneBmm.apply(x, weight) + bias
+        if compiling:
+            # A shared (B, in) input as an expanded (K, B, in) view: the backward is then two plain bmms, not
+            # matmul's broadcast folding, whose transposed copy inductor fused with the recomputed LayerNorm and
+            # GELU into a tiled-transpose loop nest (17 ms of a compiled 3 x 256 ReBRAC actor update).
+            if x.dim() == 2:
+                x = x.expand(self.n_members, *x.shape)
+            return th.bmm(x, weight) + bias
         if x.dim() == 2:
             # (B, in) @ (K, in, out) broadcasts to (K, B, out) without materialising K copies of x.
             return th.matmul(x, weight) + bias
-        if compiling:
-            return th.bmm(x, weight) + bias
         return th.baddbmm(bias, x, weight)
 
 
