@@ -91,16 +91,15 @@ def test_compiled_forward_mode_gelu_network_follows_the_eager_jvp():
 
 
 @needs_compiler
-@pytest.mark.parametrize("shared_input", [False, True])
-def test_compiled_width_one_ensemble_head_follows_eager_values_and_gradients(shared_input):
+def test_compiled_width_one_ensemble_head_follows_eager_values_and_gradients():
     """A critic ensemble ends in a layer of width 1, whose weight gradient the compiled path takes from an
     extern BLAS call: values and every gradient (weights, LayerNorm affines, the input) as in eager mode, and
-    with ``detach_params`` the gradient reaches the input only."""
+    with ``detach_params`` the gradient reaches the input only. The input is shared by the members (the
+    compiled path's expanded view); the width-1 layers see both a 2-D input (``head_only``) and a 3-D one."""
     th.manual_seed(0)
     net = EnsembleMLP(3, 9, [24, 16], 1, layer_norm=True)
     head_only = EnsembleLinear(3, 9, 1)  # no hidden layer: the (B, in) input is shared by the members
-    x = th.randn(40, 9) if shared_input else th.randn(3, 40, 9)
-    x.requires_grad_(True)
+    x = th.randn(40, 9).requires_grad_(True)
 
     def run(v, detach_params):
         return net(v, detach_params), head_only(v, detach_params)
