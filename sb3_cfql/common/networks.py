@@ -198,17 +198,14 @@ class EnsembleLinear(nn.Module):
         weight, bias = self.weight, self.bias
         if detach_params:
             weight, bias = weight.detach(), bias.detach()
-        compiling = th.compiler.is_compiling()
-        if compiling and self.out_dim == 1 and not self.forward_ad:
-            if x.dim() == 2:
-                x = x.expand(self.n_members, *x.shape)
-            return _WidthOneBmm.apply(x, weight) + bias
-        if compiling:
+        if th.compiler.is_compiling():
             # A shared (B, in) input as an expanded (K, B, in) view: the backward is then two plain bmms, not
             # matmul's broadcast folding, whose transposed copy inductor fused with the recomputed LayerNorm and
             # GELU into a tiled-transpose loop nest (17 ms of a compiled 3 x 256 ReBRAC actor update).
             if x.dim() == 2:
                 x = x.expand(self.n_members, *x.shape)
+            if self.out_dim == 1 and not self.forward_ad:
+                return _WidthOneBmm.apply(x, weight) + bias
             return th.bmm(x, weight) + bias
         if x.dim() == 2:
             # (B, in) @ (K, in, out) broadcasts to (K, B, out) without materialising K copies of x.
