@@ -5,6 +5,7 @@ same shapes.
     python -m benchmarks.jax_fql --nets 4x512 3x256 --algos fql cfql
     python -m benchmarks.throughput --nets 4x512 3x256 --algos fql cfql --jax --jax-python VENV/bin/python
         # ours and this script side by side in one run, alternating (one table with the ratios)
+    python -m benchmarks.jax_fql --serve --nets 3x256 --algos fql   # that run's JAX side: windows on request
 
 The update does the work of the public FQL agent, written the way that code is written (one ``jax.jit``
 over the whole step): a 2-member critic ensemble (``nn.vmap`` over an MLP with LayerNorm), the BC flow
@@ -29,7 +30,7 @@ import os
 import statistics
 import time
 from functools import partial
-from typing import List, Optional, Sequence
+from typing import Callable, List, Optional, Sequence, Tuple
 
 OBS_DIM, ACT_DIM = 28, 5
 
@@ -173,9 +174,9 @@ def build(
     return update, (params, target, opt_state, rng), batches
 
 
-def measure(
-    hidden: Sequence[int], batch_size: int, windows: int, window_updates: int, warmup: int, causal: bool = False
-) -> dict:
+def prepare(hidden: Sequence[int], batch_size: int, warmup: int, causal: bool = False) -> Tuple[Callable[[int], float], float]:
+    """The update after its first call (its time: compilation) and ``warmup`` more: ``(run, first_update_s)``,
+    where ``run(n)`` times ``n`` more updates (seconds, until the results are ready)."""
     import jax
 
     update, state, batches = build(hidden, batch_size, causal=causal)
@@ -183,16 +184,27 @@ def measure(
     state, info = update(state, batches[0])
     jax.block_until_ready(info)
     first = time.perf_counter() - start
-    for i in range(warmup):
-        state, info = update(state, batches[i % 4])
-    jax.block_until_ready(info)
-    rates = []
-    for _ in range(windows):
+    holder = [state]
+
+    def run(n: int) -> float:
         start = time.perf_counter()
-        for i in range(window_updates):
+        state, info = holder[0], None
+        for i in range(n):
             state, info = update(state, batches[i % 4])
-        jax.block_until_ready(info)
-        rates.append(window_updates / (time.perf_counter() - start))
+        jax.block_until_ready((state, info))
+        holder[0] = state
+        return time.perf_counter() - start
+
+    run(warmup)
+    return run, first
+
+
+def measure(
+    hidden: Sequence[int], batch_size: int, windows: int, window_updates: int, warmup: int, causal: bool = False
+) -> dict:
+    """Median updates/s over ``windows`` timed windows of ``window_updates`` updates, after ``prepare``."""
+    run, first = prepare(hidden, batch_size, warmup, causal=causal)
+    rates = [window_updates / run(window_updates) for _ in range(windows)]
     return dict(updates_per_s=statistics.median(rates), min=min(rates), max=max(rates), first_update_s=first)
 
 
@@ -207,8 +219,13 @@ def main(argv: Optional[List[str]] = None) -> None:
     parser.add_argument("--threads", type=int, default=None,
                         help="XLA CPU threads (sets XLA_FLAGS before jax is imported; default: XLA's own)")
     parser.add_argument("--json", action="store_true", help="one JSON line per result (for benchmarks.throughput --jax)")
+    parser.add_argument("--serve", action="store_true",
+                        help="one algorithm and network: build and warm up, then time windows on request "
+                             "(benchmarks/jax_reference.py's ``serve``)")
     args = parser.parse_args(argv)
-    from benchmarks.jax_reference import import_jax  # imports no jax at load: the flags must come first
+    if args.serve and (len(args.nets) != 1 or len(args.algos) != 1):
+        raise SystemExit("--serve takes one network (--nets) and one algorithm (--algos)")
+    from benchmarks.jax_reference import import_jax, serve  # imports no jax at load: the flags must come first
 
     jax = import_jax(args.threads, "benchmarks.jax_fql", "jax flax optax")
     if not args.json:
@@ -217,6 +234,10 @@ def main(argv: Optional[List[str]] = None) -> None:
     for name in args.nets:
         depth, width = (int(v) for v in name.split("x"))
         for algo in args.algos:
+            if args.serve:
+                run, first = prepare([width] * depth, args.batch_size, args.warmup, causal=algo == "cfql")
+                ready = dict(impl="jax", jax=jax.__version__, algo=algo, net=name, batch=args.batch_size, first_update_s=first)
+                return serve(run, ready)
             r = measure([width] * depth, args.batch_size, args.windows, args.window_updates, args.warmup, causal=algo == "cfql")
             if args.json:
                 print(json.dumps(dict(r, impl="jax", jax=jax.__version__, algo=algo, net=name, batch=args.batch_size)), flush=True)

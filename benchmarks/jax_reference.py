@@ -23,6 +23,9 @@ cube-single shapes (28-dim observations, 5-dim actions, batch 256, rewards in ``
 next actions ReBRAC's loss reads), placed on the device once, as ``benchmarks/jax_fql.py`` does; so this
 measures speed only. ``--json`` prints one line per (algorithm, network) with the keys of
 ``benchmarks/jax_fql.py``'s JSON (``updates_per_s``, ``min``, ``max``, ``first_update_s``, ``jax``, ...).
+``--serve`` (one algorithm, one network) is the JAX side of ``benchmarks.throughput --jax``: it builds and
+warms up the agent, then times windows of updates when asked (``serve``), so that the two sides' windows
+alternate.
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ import pathlib
 import statistics
 import sys
 import time
-from typing import Callable, Dict, List, Optional
+from typing import Callable, Dict, List, Optional, TextIO, Tuple
 
 OBS_DIM, ACT_DIM = 28, 5
 #: our registry name -> the reference module under ``agents/``
@@ -117,29 +120,48 @@ def build(agents_dir: str, algo: str, hidden: List[int], batch_size: int, seed: 
     return agent, step, config
 
 
-def measure(agent, step: Callable, windows: int, window_updates: int, warmup: int) -> Dict[str, float]:
-    """Median updates/s over ``windows`` timed windows after the first update (its time: compilation) and
-    ``warmup`` more (at least 2, so that both graphs of a delayed-actor agent are compiled)."""
+def prepare(agent, step: Callable, warmup: int) -> Tuple[Callable[[int], float], float]:
+    """The agent after its first update (its time: compilation) and ``warmup`` more (at least 2, so that both
+    graphs of a delayed-actor agent are compiled): ``(run, first_update_s)``, where ``run(n)`` times ``n``
+    more updates (seconds, until the results are ready)."""
     import jax
 
-    i = 1
+    state = dict(agent=agent, i=1)
     start = time.perf_counter()
-    agent, info = step(agent, i)
-    jax.block_until_ready((agent, info))
+    state["agent"], info = step(agent, 1)
+    jax.block_until_ready((state["agent"], info))
     first = time.perf_counter() - start
-    for _ in range(max(warmup, 2)):
-        i += 1
-        agent, info = step(agent, i)
-    jax.block_until_ready((agent, info))
-    rates = []
-    for _ in range(windows):
+
+    def run(n: int) -> float:
         start = time.perf_counter()
-        for _ in range(window_updates):
+        agent, i = state["agent"], state["i"]
+        for _ in range(n):
             i += 1
             agent, info = step(agent, i)
         jax.block_until_ready((agent, info))
-        rates.append(window_updates / (time.perf_counter() - start))
+        state["agent"], state["i"] = agent, i
+        return time.perf_counter() - start
+
+    run(max(warmup, 2))
+    return run, first
+
+
+def measure(agent, step: Callable, windows: int, window_updates: int, warmup: int) -> Dict[str, float]:
+    """Median updates/s over ``windows`` timed windows of ``window_updates`` updates, after ``prepare``."""
+    run, first = prepare(agent, step, warmup)
+    rates = [window_updates / run(window_updates) for _ in range(windows)]
     return dict(updates_per_s=statistics.median(rates), min=min(rates), max=max(rates), first_update_s=first)
+
+
+def serve(run: Callable[[int], float], ready: Dict[str, object], stdin: TextIO = sys.stdin, stdout: TextIO = sys.stdout) -> None:
+    """``--serve``: the JAX side of ``benchmarks.throughput --jax``'s paired windows. Prints ``ready`` as one
+    JSON line, then answers each line ``N`` read from ``stdin`` with ``{"seconds": t}``, the time of ``N``
+    more updates (timed here, so the pipe's latency is not in it); an empty line or the end of input ends it."""
+    print(json.dumps(ready), file=stdout, flush=True)
+    for line in stdin:
+        if not line.strip():
+            break
+        print(json.dumps(dict(seconds=run(int(line)))), file=stdout, flush=True)
 
 
 def main(argv: Optional[List[str]] = None) -> None:
@@ -155,7 +177,11 @@ def main(argv: Optional[List[str]] = None) -> None:
     parser.add_argument("--threads", type=int, default=None,
                         help="XLA CPU threads (sets XLA_FLAGS before jax is imported; default: XLA's own)")
     parser.add_argument("--json", action="store_true", help="one JSON line per result (for benchmarks.throughput --jax)")
+    parser.add_argument("--serve", action="store_true",
+                        help="one algorithm and network: build and warm up, then time windows on request (``serve``)")
     args = parser.parse_args(argv)
+    if args.serve and (len(args.nets) != 1 or len(args.algos) != 1):
+        raise SystemExit("--serve takes one network (--nets) and one algorithm (--algos)")
     agents_dir = pathlib.Path(args.agents_dir).resolve()
     if not (agents_dir / "agents" / "__init__.py").is_file():
         raise SystemExit(f"--agents-dir {args.agents_dir}: no agents/__init__.py (a value-flows checkout is expected)")
@@ -167,10 +193,13 @@ def main(argv: Optional[List[str]] = None) -> None:
         depth, width = (int(v) for v in name.split("x"))
         for algo in args.algos:
             agent, step, config = build(agents_dir, algo, [width] * depth, args.batch_size)
-            r = measure(agent, step, args.windows, args.window_updates, args.warmup)
             info = dict(impl="jax-ref", jax=jax.__version__, algo=algo, agent=REFERENCE_AGENTS[algo], net=name,
                         batch=args.batch_size, threads=args.threads, actor_freq=config.get("actor_freq")
                         if config["agent_name"] in DELAYED_ACTOR else None)
+            if args.serve:
+                run, first = prepare(agent, step, args.warmup)
+                return serve(run, dict(info, first_update_s=first))
+            r = measure(agent, step, args.windows, args.window_updates, args.warmup)
             if args.json:
                 print(json.dumps(dict(r, **info)), flush=True)
                 continue

@@ -27,8 +27,11 @@ the warm-up, not in the timed windows, and is printed as "1st upd s"), ``bf16``
 
 ``--jax`` times a JAX update of each algorithm in the same run, in a separate process started with
 ``--jax-python`` (a Python with jax, flax and optax: JAX is no dependency of the package), with the same thread
-count, alternating with ours over ``--rounds`` rounds, and ends with one table: the JAX and our updates/s of
-every round, the ratio of the medians, and which JAX side the row used. FQL and CFQL run our JAX writing of
+count. Both sides are built and warmed up first; then their timed windows alternate (JAX first in every other
+window, a short rest before each), so that each pair of windows sees the same machine state, and each of
+``--rounds`` rounds starts a fresh JAX process and fresh models. It ends with one table: the median updates/s
+of each side in every round, the median over all pairs of windows of ours / JAX, and which JAX side the row
+used. FQL and CFQL run our JAX writing of
 their updates (``benchmarks/jax_fql.py``); the baselines run the authors' JAX agents
 (``benchmarks/jax_reference.py``) from a checkout of github.com/chongyi-zheng/value-flows given with
 ``--ref-agents`` (it stays outside this repository); Causal Value Flows, which has no public reference, runs
@@ -45,8 +48,9 @@ import pathlib
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
-from typing import Dict, List, Optional
+from typing import Callable, Dict, List, Optional, Tuple
 
 import gymnasium as gym
 import numpy as np
@@ -150,6 +154,47 @@ def flops_per_update(model: OfflineAlgorithm, batch: ReplayBufferSamples, n: int
     return float(counter.get_total_flops()) / n
 
 
+def prepare(
+    algo: str,
+    net_arch: List[int],
+    batch_size: int,
+    pixels: bool,
+    device: th.device,
+    warmup: int,
+    mode: str = "eager",
+    count_flops: bool = True,
+    **kwargs,
+) -> Tuple[Callable[[int], float], Dict[str, object]]:
+    """A model of ``algo`` in ``mode`` after its first update (compilation included) and ``warmup`` more (at
+    least 2: both graphs of an algorithm with a delayed actor): ``(run, info)``, where ``run(n)`` times ``n``
+    more updates (seconds) and ``info`` has ``compiled``, ``first_update_s`` and ``gflop_per_update``
+    (counted on an eager model; None without ``count_flops``)."""
+    batches = random_batches(4, batch_size, pixels, device)
+    flops = None
+    if count_flops:
+        flops = flops_per_update(make_model(algo, net_arch, pixels, batch_size, str(device), **kwargs), batches[0])
+    model = make_model(algo, net_arch, pixels, batch_size, str(device), **mode_kwargs(mode), **kwargs)
+    if mode == "default":
+        model._choose_compile(LONG_RUN)  # what a long learn() call chooses under torch_compile="auto"
+    if hasattr(model, "disc_decay_steps"):
+        model.disc_decay_steps = 1_000_000
+    start = time.perf_counter()
+    update(model, batches[0])  # compiles in the compile modes
+    _sync(device)
+    first = time.perf_counter() - start
+
+    def run(n: int) -> float:
+        start = time.perf_counter()
+        for i in range(n):
+            update(model, batches[i % len(batches)])
+        _sync(device)
+        return time.perf_counter() - start
+
+    run(max(warmup, 2))
+    info = dict(compiled=model._compiling(), first_update_s=first, gflop_per_update=None if flops is None else flops / 1e9)
+    return run, info
+
+
 def measure(
     algo: str,
     net_arch: List[int],
@@ -162,36 +207,16 @@ def measure(
     mode: str = "eager",
     **kwargs,
 ) -> Dict[str, float]:
-    batches = random_batches(4, batch_size, pixels, device)
-    flops = flops_per_update(make_model(algo, net_arch, pixels, batch_size, str(device), **kwargs), batches[0])
-    model = make_model(algo, net_arch, pixels, batch_size, str(device), **mode_kwargs(mode), **kwargs)
-    if mode == "default":
-        model._choose_compile(LONG_RUN)  # what a long learn() call chooses under torch_compile="auto"
-    if hasattr(model, "disc_decay_steps"):
-        model.disc_decay_steps = 1_000_000
-    start = time.perf_counter()
-    update(model, batches[0])  # compiles in the compile modes
-    _sync(device)
-    first = time.perf_counter() - start
-    for i in range(max(warmup, 2)):  # both graphs of an algorithm with a delayed actor are compiled here
-        update(model, batches[i % len(batches)])
-    _sync(device)
-    rates = []
-    for _ in range(windows):
-        start = time.perf_counter()
-        for i in range(window_updates):
-            update(model, batches[i % len(batches)])
-        _sync(device)
-        rates.append(window_updates / (time.perf_counter() - start))
+    """Median updates/s over ``windows`` timed windows of ``window_updates`` updates, after ``prepare``."""
+    run, info = prepare(algo, net_arch, batch_size, pixels, device, warmup, mode=mode, **kwargs)
+    rates = [window_updates / run(window_updates) for _ in range(windows)]
     median = statistics.median(rates)
     return dict(
-        compiled=model._compiling(),
+        info,
         updates_per_s=median,
         min=min(rates),
         max=max(rates),
-        gflop_per_update=flops / 1e9,
-        gflops=median * flops / 1e9,
-        first_update_s=first,
+        gflops=median * info["gflop_per_update"],
     )
 
 
@@ -236,7 +261,8 @@ def main(argv: Optional[List[str]] = None) -> None:
     parser.add_argument("--jax-python", default=None, help="the Python that has jax, flax and optax (default: this one)")
     parser.add_argument("--ref-agents", default=None, metavar="DIR",
                         help="with --jax: a checkout of github.com/chongyi-zheng/value-flows (the baselines' JAX agents)")
-    parser.add_argument("--rounds", type=int, default=2, help="with --jax: alternating rounds of JAX and ours")
+    parser.add_argument("--rounds", type=int, default=2,
+                        help="with --jax: rounds, each a fresh JAX process and fresh models timed in alternating windows")
     args = parser.parse_args(argv)
 
     if args.threads:
@@ -312,35 +338,88 @@ def jax_script(algo: str, ref_agents: Optional[str] = None) -> List[str]:
     return ["-m", "benchmarks.jax_reference", "--agents-dir", str(ref_agents)]
 
 
-def jax_command(
-    python: str, algo: str, net: str, threads: Optional[int], windows: int, window_updates: int, warmup: int,
-    ref_agents: Optional[str] = None,
-) -> List[str]:
-    """The command line of one JAX measurement (one JSON line on stdout)."""
-    command = [python, *jax_script(algo, ref_agents), "--json", "--nets", net, "--algos", algo, "--windows",
-               str(windows), "--window-updates", str(window_updates), "--warmup", str(warmup)]
+def jax_command(python: str, algo: str, net: str, threads: Optional[int], warmup: int, ref_agents: Optional[str] = None) -> List[str]:
+    """The command line of the JAX side of one (algorithm, network): its script with ``--serve``."""
+    command = [python, *jax_script(algo, ref_agents), "--serve", "--json", "--nets", net, "--algos", algo,
+               "--warmup", str(warmup)]
     if threads:
         command += ["--threads", str(threads)]
     return command
 
 
-def jax_measure(
-    python: str, algo: str, net: str, threads: Optional[int], windows: int, window_updates: int, warmup: int,
-    ref_agents: Optional[str] = None,
-) -> Dict[str, float]:
-    """One JAX measurement (``jax_command``) in a fresh process: its JSON line."""
-    command = jax_command(python, algo, net, threads, windows, window_updates, warmup, ref_agents)
-    root = pathlib.Path(__file__).resolve().parent.parent
-    done = subprocess.run(command, cwd=root, capture_output=True, text=True, check=False)
-    lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
-    if done.returncode != 0 or not lines:
-        raise SystemExit(f"{command[2]} failed ({' '.join(command)}):\n{done.stderr[-2000:]}")
-    return json.loads(lines[-1])
+class JaxWorker:
+    """The JAX side of the paired windows: ``command`` (``jax_command``: the script with ``--serve``) in its own
+    process, which builds and warms up the update, reports ``ready`` (its first JSON line: ``first_update_s``,
+    ``jax``, ...) and then times ``window(n)`` updates when asked. A worker that dies names its command and the
+    end of its stderr."""
+
+    def __init__(self, command: List[str], cwd: Optional[pathlib.Path] = None):
+        self.command = command
+        self._stderr = tempfile.TemporaryFile(mode="w+")
+        self.process = subprocess.Popen(command, cwd=cwd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                        stderr=self._stderr, text=True)
+        try:
+            self.ready = self._answer()
+        except BaseException:
+            self.close()
+            raise
+
+    def _answer(self) -> Dict[str, object]:
+        while True:
+            line = self.process.stdout.readline()
+            if line.startswith("{"):
+                return json.loads(line)
+            if not line:  # the worker ended
+                self.process.wait()
+                self._stderr.seek(0)
+                raise SystemExit(f"{self.command[2]} failed ({' '.join(self.command)}):\n{self._stderr.read()[-2000:]}")
+
+    def window(self, n: int) -> float:
+        """Seconds of ``n`` more JAX updates (timed in the worker)."""
+        try:
+            self.process.stdin.write(f"{n}\n")
+            self.process.stdin.flush()
+        except BrokenPipeError:
+            pass  # the worker died: ``_answer`` reports it
+        return float(self._answer()["seconds"])
+
+    def close(self) -> None:
+        if self.process.poll() is None:
+            try:
+                self.process.stdin.write("\n")
+                self.process.stdin.close()
+            except OSError:
+                pass
+            try:
+                self.process.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        self._stderr.close()
+
+    def __enter__(self) -> "JaxWorker":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def start_jax_worker(python: str, algo: str, net: str, threads: Optional[int], warmup: int,
+                     ref_agents: Optional[str] = None) -> JaxWorker:
+    """The JAX side of ``algo`` at ``net``, warmed up (``JaxWorker`` over ``jax_command``, run from the repo root)."""
+    return JaxWorker(jax_command(python, algo, net, threads, warmup, ref_agents), cwd=pathlib.Path(__file__).resolve().parent.parent)
+
+
+#: seconds of rest before each timed window of ``--jax``, so that the other side's idle threads stop spinning
+PAIR_GAP_S = 0.05
 
 
 def side_by_side(args: argparse.Namespace) -> None:
-    """``--jax``: for each round, network and algorithm, the JAX update (a fresh process) then ours in every
-    mode, so that both see the same machine state; then one table of all rounds with the ratios."""
+    """``--jax``: for each round, network and algorithm, the JAX update (``start_jax_worker``: its own process)
+    and ours in every mode, built and warmed up, then ``--windows`` windows of ``--window-updates`` updates
+    each, the two sides' windows alternating (JAX first in every other window), so that both see the same
+    machine state within a pair; then one table: the median updates/s of each round and the median over all
+    pairs of ours / JAX."""
     if args.algos is None:
         algos = [a for a in ALGOS if a in JAX_ALGOS or (args.ref_agents and a in REFERENCE_AGENTS)]
     else:
@@ -351,25 +430,40 @@ def side_by_side(args: argparse.Namespace) -> None:
     device = th.device((args.device or ["cpu"])[0])
     print(f"torch {th.__version__}, threads {th.get_num_threads()}, cores {os.cpu_count()}, device {device}; "
           f"JAX: {python}" + (f"; authors' agents: {args.ref_agents}" if args.ref_agents else ""))
-    results: Dict[tuple, List[float]] = {}
+    n = args.window_updates
+    results: Dict[tuple, List[float]] = {}  # per-round medians
+    ratios: Dict[tuple, List[float]] = {}  # ours / JAX of every pair of windows
     firsts: Dict[tuple, float] = {}
     compiled: Dict[tuple, bool] = {}
     for round_index in range(args.rounds):
         for name in args.nets:
             arch = [int(name.split("x")[1])] * int(name.split("x")[0])
             for algo in algos:
-                r = jax_measure(python, algo, name, args.threads, args.windows, args.window_updates, args.warmup,
-                                ref_agents=args.ref_agents)
-                results.setdefault((algo, name, "jax"), []).append(r["updates_per_s"])
-                firsts.setdefault((algo, name, "jax"), r["first_update_s"])
-                print(f"round {round_index + 1} {algo:18} {name:6} jax {r['jax']:8} {r['updates_per_s']:8.2f} updates/s", flush=True)
+                with start_jax_worker(python, algo, name, args.threads, args.warmup, args.ref_agents) as worker:
+                    firsts.setdefault((algo, name, "jax"), float(worker.ready["first_update_s"]))
+                    runs: Dict[str, Callable[[int], float]] = {}
+                    for mode in args.modes:
+                        runs[mode], info = prepare(algo, arch, 256, False, device, args.warmup, mode=mode, count_flops=False)
+                        firsts.setdefault((algo, name, mode), info["first_update_s"])
+                        compiled[(algo, name, mode)] = info["compiled"]
+                    rates: Dict[str, List[float]] = {side: [] for side in ("jax", *args.modes)}
+                    for window in range(args.windows):
+                        sides = ["jax", *args.modes] if window % 2 == 0 else [*args.modes, "jax"]
+                        for side in sides:
+                            time.sleep(PAIR_GAP_S)
+                            seconds = worker.window(n) if side == "jax" else runs[side](n)
+                            rates[side].append(n / seconds)
+                jax_median = statistics.median(rates["jax"])
+                results.setdefault((algo, name, "jax"), []).append(jax_median)
+                print(f"round {round_index + 1} {algo:18} {name:6} jax {worker.ready['jax']:8} {jax_median:8.2f} updates/s", flush=True)
                 for mode in args.modes:
-                    ours = measure(algo, arch, 256, False, device, args.windows, args.window_updates, args.warmup, mode=mode)
-                    results.setdefault((algo, name, mode), []).append(ours["updates_per_s"])
-                    firsts.setdefault((algo, name, mode), ours["first_update_s"])
-                    compiled[(algo, name, mode)] = ours["compiled"]
-                    print(f"round {round_index + 1} {algo:18} {name:6} ours {mode:12} {ours['updates_per_s']:8.2f} updates/s", flush=True)
-    print(f"\nupdates/s at batch 256, {th.get_num_threads()} threads, rounds separated by '/'; ratio = median ours / median JAX")
+                    results.setdefault((algo, name, mode), []).append(statistics.median(rates[mode]))
+                    ratios.setdefault((algo, name, mode), []).extend(o / j for o, j in zip(rates[mode], rates["jax"]))
+                    print(f"round {round_index + 1} {algo:18} {name:6} ours {mode:12} {statistics.median(rates[mode]):8.2f} "
+                          f"updates/s", flush=True)
+    print(f"\nupdates/s at batch 256, {th.get_num_threads()} threads: the median of each round's {args.windows} windows "
+          f"of {n} updates, rounds separated by '/'; ratio = the median over all pairs of alternating windows of "
+          "ours / JAX")
     header = f"| algo | net | JAX side | JAX (jit) |" + "".join(f" ours, {m} | ratio |" for m in args.modes)
     print(header)
     print("|" + "---|" * (4 + 2 * len(args.modes)))
@@ -378,10 +472,9 @@ def side_by_side(args: argparse.Namespace) -> None:
             jax_rates = results[(algo, name, "jax")]
             row = f"| {algo} | {name} | {jax_side(algo)} | {' / '.join(f'{v:.1f}' for v in jax_rates)} |"
             for mode in args.modes:
-                rates = results[(algo, name, mode)]
-                ratio = statistics.median(rates) / statistics.median(jax_rates)
                 tag = " (compiled)" if compiled[(algo, name, mode)] and mode == "default" else ""
-                row += f" {' / '.join(f'{v:.1f}' for v in rates)}{tag} | {ratio:.2f}x |"
+                row += (f" {' / '.join(f'{v:.1f}' for v in results[(algo, name, mode)])}{tag} | "
+                        f"{statistics.median(ratios[(algo, name, mode)]):.2f}x |")
             print(row)
     if any(a not in JAX_ALGOS for a in algos):
         print("\nJAX side: 'ours in JAX' is benchmarks/jax_fql.py (our JAX writing of the FQL/CFQL update); "
