@@ -418,8 +418,8 @@ def side_by_side(args: argparse.Namespace) -> None:
     """``--jax``: for each round, network and algorithm, the JAX update (``start_jax_worker``: its own process)
     and ours in every mode, built and warmed up, then ``--windows`` windows of ``--window-updates`` updates
     each, the two sides' windows alternating (JAX first in every other window), so that both see the same
-    machine state within a pair; then one table: the median updates/s of each round and the median over all
-    pairs of ours / JAX."""
+    machine state within a pair; then one table: the median updates/s of each round and the median (and the
+    range) over all pairs of ours / JAX."""
     if args.algos is None:
         algos = [a for a in ALGOS if a in JAX_ALGOS or (args.ref_agents and a in REFERENCE_AGENTS)]
     else:
@@ -463,7 +463,7 @@ def side_by_side(args: argparse.Namespace) -> None:
                           f"updates/s", flush=True)
     print(f"\nupdates/s at batch 256, {th.get_num_threads()} threads: the median of each round's {args.windows} windows "
           f"of {n} updates, rounds separated by '/'; ratio = the median over all pairs of alternating windows of "
-          "ours / JAX")
+          "ours / JAX (in brackets: the lowest and highest pair)")
     header = f"| algo | net | JAX side | JAX (jit) |" + "".join(f" ours, {m} | ratio |" for m in args.modes)
     print(header)
     print("|" + "---|" * (4 + 2 * len(args.modes)))
@@ -473,8 +473,9 @@ def side_by_side(args: argparse.Namespace) -> None:
             row = f"| {algo} | {name} | {jax_side(algo)} | {' / '.join(f'{v:.1f}' for v in jax_rates)} |"
             for mode in args.modes:
                 tag = " (compiled)" if compiled[(algo, name, mode)] and mode == "default" else ""
+                pairs = ratios[(algo, name, mode)]
                 row += (f" {' / '.join(f'{v:.1f}' for v in results[(algo, name, mode)])}{tag} | "
-                        f"{statistics.median(ratios[(algo, name, mode)]):.2f}x |")
+                        f"{statistics.median(pairs):.2f}x ({min(pairs):.2f}-{max(pairs):.2f}) |")
             print(row)
     if any(a not in JAX_ALGOS for a in algos):
         print("\nJAX side: 'ours in JAX' is benchmarks/jax_fql.py (our JAX writing of the FQL/CFQL update); "
