@@ -410,6 +410,11 @@ def start_jax_worker(python: str, algo: str, net: str, threads: Optional[int], w
     return JaxWorker(jax_command(python, algo, net, threads, warmup, ref_agents), cwd=pathlib.Path(__file__).resolve().parent.parent)
 
 
+def _rate(updates_per_s: float) -> str:
+    """An updates/s value for the table: one decimal from 10 up, three significant digits below."""
+    return f"{updates_per_s:.1f}" if updates_per_s >= 10 else f"{updates_per_s:.3g}"
+
+
 #: seconds of rest before each timed window of ``--jax``, so that the other side's idle threads stop spinning
 PAIR_GAP_S = 0.05
 
@@ -470,11 +475,11 @@ def side_by_side(args: argparse.Namespace) -> None:
     for name in args.nets:
         for algo in algos:
             jax_rates = results[(algo, name, "jax")]
-            row = f"| {algo} | {name} | {jax_side(algo)} | {' / '.join(f'{v:.1f}' for v in jax_rates)} |"
+            row = f"| {algo} | {name} | {jax_side(algo)} | {' / '.join(_rate(v) for v in jax_rates)} |"
             for mode in args.modes:
                 tag = " (compiled)" if compiled[(algo, name, mode)] and mode == "default" else ""
                 pairs = ratios[(algo, name, mode)]
-                row += (f" {' / '.join(f'{v:.1f}' for v in results[(algo, name, mode)])}{tag} | "
+                row += (f" {' / '.join(_rate(v) for v in results[(algo, name, mode)])}{tag} | "
                         f"{statistics.median(pairs):.2f}x ({min(pairs):.2f}-{max(pairs):.2f}) |")
             print(row)
     if any(a not in JAX_ALGOS for a in algos):

@@ -98,7 +98,7 @@ def test_each_round_starts_a_fresh_jax_process_and_reports_its_median(monkeypatc
     assert all(worker.closed for worker in workers)
     rows = table_rows(out)
     assert [row[0] for row in rows] == ["fql", "cfql"]
-    assert rows[0][3:] == ["10.0 / 30.0", "5.0 / 5.0", "0.33x (0.17-0.50)"]  # pairs 0.5 and 0.167: their median is the mean
+    assert rows[0][3:] == ["10.0 / 30.0", "5 / 5", "0.33x (0.17-0.50)"]  # pairs 0.5 and 0.167: their median is the mean
 
 
 def test_side_by_side_refuses_a_baseline_without_the_reference_agents(monkeypatch):
@@ -137,7 +137,7 @@ def test_baseline_rows_name_the_authors_agent_and_the_stand_in(monkeypatch, caps
     assert rows["fql"][2] == "ours in JAX (jax_fql.py)"
     assert rows["iql"][2] == "authors' agents/iql.py"
     assert rows["causal_value_flows"][2] == "authors' agents/value_flows.py, value_flows (ref)"
-    assert rows["iql"][3:] == ["20.0", "5.0", "0.25x (0.25-0.25)"]
+    assert rows["iql"][3:] == ["20.0", "5", "0.25x (0.25-0.25)"]
     assert "authors' agents: /vf" in out.splitlines()[0]
     assert "'(ref)' marks a stand-in" in out
 
