@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import statistics
 import time
 from functools import partial
 from typing import Callable, List, Optional, Sequence, Tuple
@@ -203,9 +202,9 @@ def measure(
     hidden: Sequence[int], batch_size: int, windows: int, window_updates: int, warmup: int, causal: bool = False
 ) -> dict:
     """Median updates/s over ``windows`` timed windows of ``window_updates`` updates, after ``prepare``."""
-    run, first = prepare(hidden, batch_size, warmup, causal=causal)
-    rates = [window_updates / run(window_updates) for _ in range(windows)]
-    return dict(updates_per_s=statistics.median(rates), min=min(rates), max=max(rates), first_update_s=first)
+    from benchmarks.jax_reference import timed_windows
+
+    return timed_windows(*prepare(hidden, batch_size, warmup, causal=causal), windows, window_updates)
 
 
 def main(argv: Optional[List[str]] = None) -> None:

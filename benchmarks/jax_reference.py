@@ -148,15 +148,23 @@ def prepare(agent, step: Callable, warmup: int) -> Tuple[Callable[[int], float],
 
 def measure(agent, step: Callable, windows: int, window_updates: int, warmup: int) -> Dict[str, float]:
     """Median updates/s over ``windows`` timed windows of ``window_updates`` updates, after ``prepare``."""
-    run, first = prepare(agent, step, warmup)
+    return timed_windows(*prepare(agent, step, warmup), windows, window_updates)
+
+
+def timed_windows(run: Callable[[int], float], first: float, windows: int, window_updates: int) -> Dict[str, float]:
+    """``windows`` windows of ``window_updates`` updates through ``run`` (a ``prepare``'s): the median, lowest
+    and highest updates/s, and ``first_update_s``."""
     rates = [window_updates / run(window_updates) for _ in range(windows)]
     return dict(updates_per_s=statistics.median(rates), min=min(rates), max=max(rates), first_update_s=first)
 
 
-def serve(run: Callable[[int], float], ready: Dict[str, object], stdin: TextIO = sys.stdin, stdout: TextIO = sys.stdout) -> None:
+def serve(
+    run: Callable[[int], float], ready: Dict[str, object], stdin: Optional[TextIO] = None, stdout: Optional[TextIO] = None
+) -> None:
     """``--serve``: the JAX side of ``benchmarks.throughput --jax``'s paired windows. Prints ``ready`` as one
     JSON line, then answers each line ``N`` read from ``stdin`` with ``{"seconds": t}``, the time of ``N``
     more updates (timed here, so the pipe's latency is not in it); an empty line or the end of input ends it."""
+    stdin, stdout = stdin or sys.stdin, stdout or sys.stdout  # (at call time: a replaced sys.stdin is seen)
     print(json.dumps(ready), file=stdout, flush=True)
     for line in stdin:
         if not line.strip():
