@@ -46,6 +46,7 @@ from stable_baselines3.common.preprocessing import is_image_space
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, ReplayBufferSamples, Schedule
 
 from sb3_cfql.common.online import OnlineMixin
+from sb3_cfql.common.optim import FusedAdamStep
 from sb3_cfql.common.policies import OfflinePolicy
 from sb3_cfql.common.validation import (
     HyperparameterError,
@@ -303,6 +304,8 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
             "_compile_failed",
             "compile_time_s",
             "_compiled_graphs",
+            "_fused_adam_step",
+            "_polyak_lists",
         ]
 
     def _get_torch_save_params(self) -> Tuple[List[str], List[str]]:
@@ -420,7 +423,7 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
                         param.grad = th.zeros_like(param)
         # Target update with the networks as they were before this step (a one-step lag, as the reference).
         self._polyak_targets()
-        self.policy.optimizer.step()
+        self._optimizer_step.step(self.policy.optimizer)
         if first_compiled and self._compiling():
             seconds = time.perf_counter() - start
             self._compiled_graphs.add(graph_key)
@@ -446,24 +449,44 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
                 f"{', '.join(bad)} = {', '.join(f'{float(losses[k].detach()):.4g}' for k in bad)}. "
                 "Training stopped before the optimizer step; the parameters and saved checkpoints are unchanged."
             )
-        self.policy.optimizer.zero_grad(set_to_none=True)
+        self._optimizer_step.zero_grad(self.policy.optimizer)
         total.backward()
         return losses
+
+    @property
+    def _optimizer_step(self) -> FusedAdamStep:
+        """``zero_grad`` / ``step`` of the policy's optimizer (bitwise ``Optimizer.step``; see ``common/optim.py``)."""
+        stepper = self.__dict__.get("_fused_adam_step")
+        if stepper is None:
+            stepper = self.__dict__["_fused_adam_step"] = FusedAdamStep()
+        return stepper
 
     def _polyak_targets(self) -> None:
         """``target <- (1 - tau) * target + tau * online`` for every pair of ``targets_to_update``, as SB3's
         ``polyak_update`` computes it (``mul_`` then ``add`` with ``alpha=tau``), in two ``_foreach`` calls over all
-        the pairs' parameters instead of two operations per parameter (the same numbers, fewer dispatches)."""
-        online_params: List[th.Tensor] = []
-        target_params: List[th.Tensor] = []
-        for online, target in self.targets_to_update():
-            online_list, target_list = list(online.parameters()), list(target.parameters())
-            if len(online_list) != len(target_list):
-                raise ValueError(
-                    f"{self.algorithm_name}: a target has {len(target_list)} parameters, its network {len(online_list)}"
-                )
-            online_params += online_list
-            target_params += target_list
+        the pairs' parameters instead of two operations per parameter (the same numbers, fewer dispatches). The
+        parameter lists are kept for the same pairs of modules (a new pair, or a module replaced, rebuilds them)."""
+        pairs = tuple(self.targets_to_update())
+        if not pairs:
+            return
+        cache = self.__dict__.setdefault("_polyak_lists", {})
+        key = tuple(id(module) for pair in pairs for module in pair)
+        cached = cache.get(key)
+        if cached is not None and all(a is c and b is d for (a, b), (c, d) in zip(pairs, cached[0])):
+            online_params, target_params = cached[1], cached[2]
+        else:
+            online_params, target_params = [], []
+            for online, target in pairs:
+                online_list, target_list = list(online.parameters()), list(target.parameters())
+                if len(online_list) != len(target_list):
+                    raise ValueError(
+                        f"{self.algorithm_name}: a target has {len(target_list)} parameters, its network {len(online_list)}"
+                    )
+                online_params += online_list
+                target_params += target_list
+            if len(cache) >= 4:  # (only the current networks' lists are worth keeping)
+                cache.clear()
+            cache[key] = (pairs, online_params, target_params)
         if target_params:
             with th.no_grad():
                 th._foreach_mul_(target_params, 1 - self.tau)
