@@ -102,8 +102,10 @@ def gelu_tanh(forward_ad: bool = False) -> nn.Module:
 
 
 class Linear(nn.Linear):
-    """``nn.Linear``; under ``torch.compile`` the bias add is left out of the GEMM so that inductor fuses it
-    into the next elementwise kernel (``addmm`` first copies the broadcast bias into its output)."""
+    """``nn.Linear``; under ``torch.compile`` written as ``matmul + bias``, which leaves inductor the choice:
+    on CUDA it fuses the bias into the next elementwise kernel; on CPU its post-grad pass turns a 2-D
+    ``mm + bias`` back into ``addmm`` (which copies the broadcast bias into its output first: about 6 us of a
+    204 us 256 x 256 x 256 product; an Euler loop with the add kept apart measured the same)."""
 
     def forward(self, x: th.Tensor) -> th.Tensor:
         if th.compiler.is_compiling() and self.bias is not None:
