@@ -160,7 +160,9 @@ class _WidthOneBmm(th.autograd.Function):
     On CPU inductor lowers every bmm with an output width of 1 to a multiply and a sum; for the weight gradient
     that is a reduction over the batch read with a stride, which inductor fuses with the LayerNorm backward into
     one slow loop nest (15 of the 33 ms of a compiled 3 x 256 IQL update). The forward product and the input
-    gradient (an outer product) stay inductor's to fuse. Used only under ``torch.compile``; no forward mode."""
+    gradient (an outer product) stay inductor's to fuse. The weight gradient is computed as ``(g^T x)^T``, a
+    product with one row: MKL's batched product with one *column* (``x^T g``) is a slow path (2 x 256 x 256:
+    111 us against 13 us; 2 x 256 x 512: 280 against 24). Used only under ``torch.compile``; no forward mode."""
 
     @staticmethod
     def forward(x: th.Tensor, w: th.Tensor) -> th.Tensor:
@@ -174,7 +176,7 @@ class _WidthOneBmm(th.autograd.Function):
     def backward(ctx, grad: th.Tensor):  # type: ignore[no-untyped-def]
         x, w = ctx.saved_tensors
         grad_x = th.bmm(grad, w.transpose(1, 2)) if ctx.needs_input_grad[0] else None
-        grad_w = _extern_bmm(x.transpose(1, 2), grad) if ctx.needs_input_grad[1] else None
+        grad_w = _extern_bmm(grad.transpose(1, 2), x).transpose(1, 2) if ctx.needs_input_grad[1] else None
         return grad_x, grad_w
 
 
