@@ -7,7 +7,7 @@ import torch as th
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.utils import polyak_update
 
-from tests.test_losses import make_batch, make_model
+from tests.test_losses import _BoxEnv, make_batch, make_model
 
 
 pytestmark = pytest.mark.usefixtures("one_thread")  # small models: a second thread only adds contention
@@ -89,7 +89,7 @@ def test_cached_fused_adam_step_equals_adam_step_bitwise(algo):
     cls = sb3_cfql.get_algo(algo)
     models = []
     for plain in (False, True):
-        model = make_model(cls) if algo == "CFQL" else cls("MlpPolicy", make_model().env, seed=0, policy_kwargs=dict(net_arch=[32, 32]))
+        model = make_model(cls) if algo == "CFQL" else cls("MlpPolicy", _BoxEnv(), seed=0, policy_kwargs=dict(net_arch=[32, 32]))
         if plain:
             model.__dict__["_fused_adam_step"] = _PlainStep()
         models.append(model)

@@ -469,10 +469,10 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
         pairs = tuple(self.targets_to_update())
         if not pairs:
             return
-        cache = self.__dict__.setdefault("_polyak_lists", {})
-        key = tuple(id(module) for pair in pairs for module in pair)
-        cached = cache.get(key)
-        if cached is not None and all(a is c and b is d for (a, b), (c, d) in zip(pairs, cached[0])):
+        cached = self.__dict__.get("_polyak_lists")
+        if cached is not None and len(cached[0]) == len(pairs) and all(
+            a is c and b is d for (a, b), (c, d) in zip(pairs, cached[0])
+        ):
             online_params, target_params = cached[1], cached[2]
         else:
             online_params, target_params = [], []
@@ -484,9 +484,7 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
                     )
                 online_params += online_list
                 target_params += target_list
-            if len(cache) >= 4:  # (only the current networks' lists are worth keeping)
-                cache.clear()
-            cache[key] = (pairs, online_params, target_params)
+            self.__dict__["_polyak_lists"] = (pairs, online_params, target_params)
         if target_params:
             with th.no_grad():
                 th._foreach_mul_(target_params, 1 - self.tau)

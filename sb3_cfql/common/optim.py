@@ -116,9 +116,9 @@ class FusedAdamStep:
                 optimizer.step()  # (raises Adam's own error)
                 return
             params, exp_avgs, exp_avg_sqs, max_sqs, steps = lists
-            calls.append((group, params, grads, exp_avgs, exp_avg_sqs, max_sqs, steps))
+            calls.append((group, beta1, beta2, params, grads, exp_avgs, exp_avg_sqs, max_sqs, steps))
         with th.no_grad():
-            for group, params, grads, exp_avgs, exp_avg_sqs, max_sqs, steps in calls:
+            for group, beta1, beta2, params, grads, exp_avgs, exp_avg_sqs, max_sqs, steps in calls:
                 th._foreach_add_(steps, 1)
                 fused = th._fused_adamw_ if group.get("decoupled_weight_decay", False) else th._fused_adam_
                 fused(
@@ -130,8 +130,8 @@ class FusedAdamStep:
                     steps,
                     amsgrad=group["amsgrad"],
                     lr=group["lr"],
-                    beta1=group["betas"][0],
-                    beta2=group["betas"][1],
+                    beta1=beta1,
+                    beta2=beta2,
                     weight_decay=group["weight_decay"],
                     eps=group["eps"],
                     maximize=group["maximize"],
