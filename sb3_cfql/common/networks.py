@@ -16,6 +16,8 @@ import torch as th
 import torch.nn.functional as F
 from torch import nn
 
+from sb3_cfql.common import onednn
+
 LAYER_NORM_EPS = 1e-6
 
 
@@ -107,9 +109,15 @@ class Linear(nn.Linear):
     ``mm + bias`` back into ``addmm`` (which copies the broadcast bias into its output first: about 6 us of a
     204 us 256 x 256 x 256 product; an Euler loop with the add kept apart measured the same)."""
 
+    #: under ``torch.compile``, compute the products with oneDNN (set by ``sb3_cfql.common.onednn.mark``)
+    onednn: bool = False
+
     def forward(self, x: th.Tensor) -> th.Tensor:
-        if th.compiler.is_compiling() and self.bias is not None:
-            return th.matmul(x, self.weight.t()) + self.bias
+        if th.compiler.is_compiling():
+            if self.onednn:
+                return onednn.linear(x, self.weight, self.bias)
+            if self.bias is not None:
+                return th.matmul(x, self.weight.t()) + self.bias
         return F.linear(x, self.weight, self.bias)
 
 
@@ -186,8 +194,11 @@ class EnsembleLinear(nn.Module):
     Input ``(B, in)`` (shared by all members) or ``(K, B, in)``; output ``(K, B, out)``.
 
     :param forward_ad: the layer is differentiated by ``torch.func.jvp`` (a compiled layer of width 1 then keeps
-        the plain ``bmm``, see :class:`_WidthOneBmm`)
+        the plain ``bmm``, see :class:`_WidthOneBmm`, and no layer takes oneDNN's product)
     """
+
+    #: under ``torch.compile``, compute the products with oneDNN (set by ``sb3_cfql.common.onednn.mark``)
+    onednn: bool = False
 
     def __init__(self, n_members: int, in_dim: int, out_dim: int, forward_ad: bool = False):
         super().__init__()
@@ -203,6 +214,10 @@ class EnsembleLinear(nn.Module):
         if detach_params:
             weight, bias = weight.detach(), bias.detach()
         if th.compiler.is_compiling():
+            if self.onednn:  # one oneDNN product per member (``sb3_cfql.common.onednn``)
+                return th.stack(
+                    [onednn.linear(x if x.dim() == 2 else x[k], weight[k].t(), bias[k, 0]) for k in range(self.n_members)]
+                )
             # A shared (B, in) input as an expanded (K, B, in) view: the backward is then two plain bmms, not
             # matmul's broadcast folding, whose transposed copy inductor fused with the recomputed LayerNorm and
             # GELU into a tiled-transpose loop nest (17 ms of a compiled 3 x 256 ReBRAC actor update).
@@ -260,7 +275,7 @@ class EnsembleMLP(nn.Module):
         self.norms = nn.ModuleList()
         last = in_dim
         for width in hidden_dims:
-            self.linears.append(EnsembleLinear(n_members, last, width))
+            self.linears.append(EnsembleLinear(n_members, last, width, forward_ad=forward_ad))
             self.norms.append(EnsembleLayerNorm(n_members, width) if layer_norm else nn.Identity())
             last = width
         self.out = EnsembleLinear(n_members, last, out_dim, forward_ad=forward_ad)

@@ -45,6 +45,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.preprocessing import is_image_space
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, ReplayBufferSamples, Schedule
 
+from sb3_cfql.common import onednn
 from sb3_cfql.common.online import OnlineMixin
 from sb3_cfql.common.optim import FusedAdamStep
 from sb3_cfql.common.policies import OfflinePolicy
@@ -218,6 +219,10 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
         self._compile_failed = False  # a failed "auto" compilation: eager from then on
         self.compile_time_s: Optional[float] = None  # seconds of the first compiled update(s), one per graph
         self._compiled_graphs: set = set()  # the bool-input combinations compiled so far
+        # The library of the compiled update's products ("onednn" or "mkl" on CPU; None until compiled) and
+        # oneDNN's measured speedup over MKL (``sb3_cfql.common.onednn.choose``; None when not timed).
+        self.compiled_gemm: Optional[str] = None
+        self.compiled_gemm_speedup: Optional[float] = None
         # (``load`` builds the object without an env; the saved values then replace these.)
         space = getattr(self, "observation_space", None)
         image_obs = space is not None and _has_image_obs(space)
@@ -304,6 +309,8 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
             "_compile_failed",
             "compile_time_s",
             "_compiled_graphs",
+            "compiled_gemm",
+            "compiled_gemm_speedup",
             "_fused_adam_step",
             "_polyak_lists",
         ]
@@ -557,6 +564,7 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
                     options.update(self.torch_compile)
                 elif self.torch_compile == "auto":
                     options.update(AUTO_COMPILE_OPTIONS.get(self.device.type, {}))
+                self._choose_compiled_gemm()
                 self._compiled_losses = th.compile(_own_code_copy(self.compute_losses), **options)
             fn = self._compiled_losses
             # Tensors, not Python floats: a coefficient on a schedule must not trigger a recompilation per step.
@@ -573,6 +581,21 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
             with th.autocast(device_type=self.device.type, dtype=th.bfloat16):
                 return fn(batch, noises=noises, **inputs, **extras)
         return fn(batch, noises=noises, **inputs, **extras)
+
+    def _choose_compiled_gemm(self) -> None:
+        """On CPU, the library of the compiled update's products: oneDNN where it measured at least
+        ``onednn.MIN_SPEEDUP`` times MKL's rate on this model's shapes (or as ``SB3_CFQL_CPU_GEMM`` says),
+        MKL otherwise (``sb3_cfql.common.onednn``; eager mode always uses MKL)."""
+        if self.device.type != "cpu":
+            self.compiled_gemm, self.compiled_gemm_speedup = None, None
+            return
+        use, speedup = onednn.choose(self.policy, self.batch_size, self.device)
+        switched = onednn.mark(self.policy, use)
+        self.compiled_gemm = "onednn" if switched else "mkl"
+        self.compiled_gemm_speedup = speedup
+        if self.verbose >= 1:
+            measured = "" if speedup is None else f" (oneDNN measured {speedup:.2f}x MKL's rate here)"
+            print(f"{self.algorithm_name}: the compiled update's products use {self.compiled_gemm}{measured}")
 
     def validation_losses(self, batch_size: Optional[int] = None) -> Dict[str, float]:
         """The ``val_loss_keys`` losses on one validation minibatch (no gradient, evaluation mode).
