@@ -167,7 +167,8 @@ def prepare(
 ) -> Tuple[Callable[[int], float], Dict[str, object]]:
     """A model of ``algo`` in ``mode`` after its first update (compilation included) and ``warmup`` more (at
     least 2: both graphs of an algorithm with a delayed actor): ``(run, info)``, where ``run(n)`` times ``n``
-    more updates (seconds) and ``info`` has ``compiled``, ``first_update_s`` and ``gflop_per_update``
+    more updates (seconds) and ``info`` has ``compiled``, ``gemm`` (the compiled update's products: "onednn" or
+    "mkl"), ``first_update_s`` and ``gflop_per_update``
     (counted on an eager model; None without ``count_flops``)."""
     batches = random_batches(4, batch_size, pixels, device)
     flops = None
@@ -191,7 +192,12 @@ def prepare(
         return time.perf_counter() - start
 
     run(max(warmup, 2))
-    info = dict(compiled=model._compiling(), first_update_s=first, gflop_per_update=None if flops is None else flops / 1e9)
+    info = dict(
+        compiled=model._compiling(),
+        gemm=model.compiled_gemm,  # the compiled update's products: "onednn" or "mkl" (None: eager or not CPU)
+        first_update_s=first,
+        gflop_per_update=None if flops is None else flops / 1e9,
+    )
     return run, info
 
 
@@ -440,6 +446,7 @@ def side_by_side(args: argparse.Namespace) -> None:
     ratios: Dict[tuple, List[float]] = {}  # ours / JAX of every pair of windows
     firsts: Dict[tuple, float] = {}
     compiled: Dict[tuple, bool] = {}
+    gemms: Dict[tuple, Optional[str]] = {}
     for round_index in range(args.rounds):
         for name in args.nets:
             arch = [int(name.split("x")[1])] * int(name.split("x")[0])
@@ -451,6 +458,7 @@ def side_by_side(args: argparse.Namespace) -> None:
                         runs[mode], info = prepare(algo, arch, 256, False, device, args.warmup, mode=mode, count_flops=False)
                         firsts.setdefault((algo, name, mode), info["first_update_s"])
                         compiled[(algo, name, mode)] = info["compiled"]
+                        gemms[(algo, name, mode)] = info["gemm"]
                     rates: Dict[str, List[float]] = {side: [] for side in ("jax", *args.modes)}
                     for window in range(args.windows):
                         sides = ["jax", *args.modes] if window % 2 == 0 else [*args.modes, "jax"]
@@ -477,7 +485,8 @@ def side_by_side(args: argparse.Namespace) -> None:
             jax_rates = results[(algo, name, "jax")]
             row = f"| {algo} | {name} | {jax_side(algo)} | {' / '.join(_rate(v) for v in jax_rates)} |"
             for mode in args.modes:
-                tag = " (compiled)" if compiled[(algo, name, mode)] and mode == "default" else ""
+                gemm = gemms[(algo, name, mode)]
+                tag = f" (compiled{', ' + gemm if gemm else ''})" if compiled[(algo, name, mode)] and mode == "default" else ""
                 pairs = ratios[(algo, name, mode)]
                 row += (f" {' / '.join(_rate(v) for v in results[(algo, name, mode)])}{tag} | "
                         f"{statistics.median(pairs):.2f}x ({min(pairs):.2f}-{max(pairs):.2f}) |")
