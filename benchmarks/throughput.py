@@ -458,7 +458,7 @@ def side_by_side(args: argparse.Namespace) -> None:
                         runs[mode], info = prepare(algo, arch, 256, False, device, args.warmup, mode=mode, count_flops=False)
                         firsts.setdefault((algo, name, mode), info["first_update_s"])
                         compiled[(algo, name, mode)] = info["compiled"]
-                        gemms[(algo, name, mode)] = info["gemm"]
+                        gemms[(algo, name, mode)] = info.get("gemm")
                     rates: Dict[str, List[float]] = {side: [] for side in ("jax", *args.modes)}
                     for window in range(args.windows):
                         sides = ["jax", *args.modes] if window % 2 == 0 else [*args.modes, "jax"]

@@ -9,7 +9,7 @@ from sb3_cfql import FQL, ValueFlows
 from sb3_cfql.common import onednn
 from sb3_cfql.common.networks import EnsembleLinear, Linear, TanhGELU
 from sb3_cfql.common.offline_algorithm import AUTO_COMPILE_OPTIONS
-from tests.test_losses import _BoxEnv, make_batch, make_model
+from tests.test_losses import _BoxEnv, make_model
 from tests.test_reproducibility import loss_trace, needs_compiler
 
 needs_onednn = pytest.mark.skipif(not onednn.available(), reason="this PyTorch build has no oneDNN")
@@ -110,16 +110,9 @@ def test_compiled_update_with_onednn_follows_the_eager_update(monkeypatch):
     monkeypatch.setenv(onednn.ENV_VAR, "onednn")
     kwargs = dict(policy_kwargs=dict(net_arch=[64, 64]))
     eager = loss_trace(**kwargs)
-    model_trace = loss_trace(torch_compile=dict(AUTO_COMPILE_OPTIONS["cpu"]), **kwargs)
-    assert th.allclose(model_trace, eager, rtol=1e-3, atol=1e-4), (model_trace - eager).abs().max()
-
-
-@needs_onednn
-@needs_compiler
-def test_compiled_model_records_its_products_library(monkeypatch):
-    monkeypatch.setenv(onednn.ENV_VAR, "onednn")
-    model = make_model(FQL, torch_compile=True, policy_kwargs=dict(net_arch=[64, 64]))
-    assert model.compiled_gemm is None
-    model._update(make_batch())
-    assert model.compiled_gemm == "onednn" and model.compiled_gemm_speedup is None
+    models = []
+    compiled = loss_trace(torch_compile=dict(AUTO_COMPILE_OPTIONS["cpu"]), models=models, **kwargs)
+    assert th.allclose(compiled, eager, rtol=1e-3, atol=1e-4), (compiled - eager).abs().max()
+    model = models[0]
+    assert model.compiled_gemm == "onednn" and model.compiled_gemm_speedup is None  # set by the environment
     assert model.policy.critic.head.linears[1].onednn  # the 64 -> 64 hidden layer

@@ -11,9 +11,12 @@ from sb3_cfql import FQL
 from tests.test_losses import B, make_batch, make_model
 
 
-def loss_trace(n_updates=200, device="cpu", **kwargs):
+def loss_trace(n_updates=200, device="cpu", models=None, **kwargs):
+    """The five losses of ``n_updates`` seeded updates (``models``: a list that receives the model)."""
     th.manual_seed(0)
     model = make_model(device=device, **kwargs)
+    if models is not None:
+        models.append(model)
     assert model.device.type == th.device(device).type
     batches = [type(b)(*(None if t is None else t.to(device) for t in b)) for b in (make_batch(seed=i) for i in range(8))]
     trace = []
