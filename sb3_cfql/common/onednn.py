@@ -137,14 +137,11 @@ def _dispatch(own: Any, extern: Any, weight_index: int) -> Any:
     return lowering
 
 
-def _best_time(fn: Any, reps: int, rounds: int) -> float:
-    best = float("inf")
-    for _ in range(rounds):
-        start = time.perf_counter()
-        for _ in range(reps):
-            fn()
-        best = min(best, (time.perf_counter() - start) / reps)
-    return best
+def _seconds_per_call(fn: Any, reps: int) -> float:
+    start = time.perf_counter()
+    for _ in range(reps):
+        fn()
+    return (time.perf_counter() - start) / reps
 
 
 @functools.lru_cache(maxsize=None)
@@ -166,8 +163,8 @@ def measure_speedup(batch: int, width: int, threads: int) -> float:
         plain(), fast()  # warm-up (oneDNN builds and caches its kernel on the first call)
         mkl_best = onednn_best = float("inf")
         for _ in range(5):
-            mkl_best = min(mkl_best, _best_time(plain, reps, 1))
-            onednn_best = min(onednn_best, _best_time(fast, reps, 1))
+            mkl_best = min(mkl_best, _seconds_per_call(plain, reps))
+            onednn_best = min(onednn_best, _seconds_per_call(fast, reps))
         mkl += mkl_best
         onednn += onednn_best
     return mkl / onednn
