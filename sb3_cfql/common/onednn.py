@@ -56,7 +56,8 @@ def _linear(x: th.Tensor, weight: th.Tensor, bias: Optional[th.Tensor]) -> th.Te
 
 class OneDnnLinear(th.autograd.Function):
     """``x @ w.T + b`` with oneDNN's product forward and backward: ``dx = g @ w`` and ``dw = g.T @ x`` are
-    oneDNN products too (transposed operands are passed as views; oneDNN reads their strides). ``x`` is 2-D.
+    oneDNN products too (transposed operands are passed as views: oneDNN reads a weight's strides, and a
+    compiled graph makes a transposed source contiguous, see :func:`install_lowering`). ``x`` is 2-D.
     No forward mode (dynamo cannot trace a custom ``jvp``)."""
 
     @staticmethod
@@ -98,7 +99,8 @@ def _is_graph_constant(node: Any) -> bool:
 def install_lowering() -> None:
     """Let inductor compile ``mkldnn._linear_pointwise`` (and the ``.binary`` form its pattern passes fuse an
     add into) with a trained (non-constant) weight: such a call becomes an extern kernel that calls the
-    operator itself; a constant weight (``freezing``) keeps inductor's own lowering. Idempotent."""
+    operator itself, on a contiguous source; a constant weight (``freezing``) keeps inductor's own lowering.
+    Idempotent."""
     from torch._inductor import lowering as inductor_lowering
 
     packet = th.ops.mkldnn._linear_pointwise
@@ -131,7 +133,12 @@ def _dispatch(own: Any, extern: Any, weight_index: int) -> Any:
     def lowering(*args: Any, **kwargs: Any) -> Any:
         if own is not None and len(args) > weight_index and _is_graph_constant(args[weight_index]):
             return own(*args, **kwargs)
-        return extern(*args, **kwargs)
+        # A transposed source (the weight gradient's ``grad.T``: the batch is contracted) is written contiguous
+        # by inductor, most often in the kernel that computes ``grad``: oneDNN's inner product would copy it
+        # itself, a separate pass that measured about twice the cost of a plain transpose.
+        from torch._inductor import ir
+
+        return extern(ir.ExternKernel.require_contiguous(args[0]), *args[1:], **kwargs)
 
     lowering._sb3_cfql = True  # type: ignore[attr-defined]
     return lowering
@@ -153,10 +160,12 @@ def measure_speedup(batch: int, width: int, threads: int) -> float:
     x = th.randn(batch, width, generator=gen)
     w = th.randn(width, width, generator=gen)
     g = th.randn(batch, width, generator=gen)
+    g_t = g.t().contiguous()
     reps = max(3, int(2e8 / (2.0 * batch * width * width)))  # about 0.2 GFLOP a round
     pairs = [
         (lambda: th.mm(x, w.t()), lambda: _linear(x, w, None)),
-        (lambda: th.mm(g.t(), x), lambda: _linear(g.t(), x.t(), None)),
+        # (compiled, the transposed source reaches oneDNN contiguous: see ``_dispatch``)
+        (lambda: th.mm(g.t(), x), lambda: _linear(g_t, x.t(), None)),
     ]
     mkl = onednn = 0.0
     for plain, fast in pairs:
