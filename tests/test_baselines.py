@@ -208,7 +208,8 @@ def test_compiled_updates_follow_eager_updates():
         pytest.skip("torch.compile needs a C++ compiler on CPU")
     for cls in (IQL, ReBRAC):
         traces = []
-        for compile_ in (False, True):
+        # (IQL with the inductor options that "auto" adds for it on the CPU)
+        for compile_ in (False, dict(options=dict(cls.auto_compile_cpu_options)) if cls.auto_compile_cpu_options else True):
             th.manual_seed(0)
             model = make(cls, torch_compile=compile_)
             trace = []

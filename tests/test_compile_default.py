@@ -108,6 +108,29 @@ def test_an_explicit_compile_that_fails_raises(monkeypatch):
         make_model(torch_compile=True)._update(make_batch())
 
 
+@pytest.mark.parametrize("algo", ["cfql", "iql", "ifql"])
+def test_auto_compiles_with_the_algorithms_cpu_options(monkeypatch, algo):
+    """"auto" on the CPU: inductor's C++ wrapper for every algorithm, plus the options an algorithm measured
+    faster with (IQL and IFQL realize their GELUs before LayerNorm instead of recomputing them)."""
+    from sb3_cfql.registry import ALGOS
+    from tests.test_baselines import make
+
+    seen = {}
+
+    def capture(fn, **kwargs):
+        seen.update(kwargs)
+        return fn
+
+    monkeypatch.setattr(offline_algorithm, "_cpp_compiler", lambda: "/usr/bin/g++")
+    monkeypatch.setattr(th, "compile", capture)
+    cls = ALGOS[algo]
+    model = make_model() if algo == "cfql" else make(cls)
+    assert model._choose_compile(AUTO_COMPILE_MIN_UPDATES)
+    model._losses(make_batch())
+    expected = {"cpp_wrapper": True, **({} if algo == "cfql" else {"realize_opcount_threshold": 20})}
+    assert seen["options"] == expected and seen["dynamic"] is False
+
+
 def test_validation_stays_eager_under_auto(monkeypatch):
     monkeypatch.setattr(offline_algorithm, "_cpp_compiler", lambda: "/usr/bin/g++")
     model = make_model()

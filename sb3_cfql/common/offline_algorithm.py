@@ -149,6 +149,9 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
     #: give every parameter a gradient each update (zeros where no loss reaches it), as an optax optimizer over
     #: the whole parameter tree does: Adam's moments then decay and its step count advances for all of them
     grads_for_all_params: ClassVar[bool] = False
+    #: inductor options that ``torch_compile="auto"`` adds to ``AUTO_COMPILE_OPTIONS`` on the CPU for this
+    #: algorithm, where paired windows measured them faster (README, "Speed"); none by default
+    auto_compile_cpu_options: ClassVar[Dict[str, Any]] = {}
 
     def __init__(
         self,
@@ -564,6 +567,8 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
                     options.update(self.torch_compile)
                 elif self.torch_compile == "auto":
                     options.update(AUTO_COMPILE_OPTIONS.get(self.device.type, {}))
+                    if self.device.type == "cpu" and self.auto_compile_cpu_options:
+                        options["options"] = {**options.get("options", {}), **self.auto_compile_cpu_options}
                 self._choose_compiled_gemm()
                 self._compiled_losses = th.compile(_own_code_copy(self.compute_losses), **options)
             fn = self._compiled_losses

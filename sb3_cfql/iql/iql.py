@@ -89,6 +89,10 @@ class IQL(OfflineAlgorithm):
     val_loss_keys: ClassVar[Tuple[str, ...]] = ("value_loss", "critic_loss", "actor_loss", "v", "total_loss")
     #: the reference evaluates with the Gaussian mean (temperature 0)
     eval_deterministic: ClassVar[bool] = True
+    #: a layer's GELU feeds its LayerNorm: inductor otherwise recomputes the GELU (a rational tanh of about 45
+    #: operations) in each pass of the norm and of its backward; realized once it measured +8-9% updates/s at
+    #: 3 x 256 in paired windows, +-5% (no clear change) at 4 x 512; FQL and ReBRAC measured no gain
+    auto_compile_cpu_options: ClassVar[Dict[str, Any]] = {"realize_opcount_threshold": 20}
 
     def __init__(
         self,
