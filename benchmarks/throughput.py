@@ -425,6 +425,18 @@ def _rate(updates_per_s: float) -> str:
 PAIR_GAP_S = 0.05
 
 
+def stolen_seconds() -> Optional[float]:
+    """CPU time the hypervisor has given to other machines while this one wanted to run, summed over its CPUs
+    since boot (``/proc/stat``'s steal column; None where it cannot be read). On a shared virtual machine
+    this is what makes the same update run at different speeds from one minute to the next."""
+    try:
+        with open("/proc/stat") as f:
+            fields = f.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
 def side_by_side(args: argparse.Namespace) -> None:
     """``--jax``: for each round, network and algorithm, the JAX update (``start_jax_worker``: its own process)
     and ours in every mode, built and warmed up, then ``--windows`` windows of ``--window-updates`` updates
@@ -447,6 +459,7 @@ def side_by_side(args: argparse.Namespace) -> None:
     firsts: Dict[tuple, float] = {}
     compiled: Dict[tuple, bool] = {}
     gemms: Dict[tuple, Optional[str]] = {}
+    steal: Dict[tuple, List[float]] = {}  # per round: the share of the CPUs' time stolen during the windows
     for round_index in range(args.rounds):
         for name in args.nets:
             arch = [int(name.split("x")[1])] * int(name.split("x")[0])
@@ -460,12 +473,20 @@ def side_by_side(args: argparse.Namespace) -> None:
                         compiled[(algo, name, mode)] = info["compiled"]
                         gemms[(algo, name, mode)] = info.get("gemm")
                     rates: Dict[str, List[float]] = {side: [] for side in ("jax", *args.modes)}
+                    stolen_before, window_seconds = stolen_seconds(), 0.0
                     for window in range(args.windows):
                         sides = ["jax", *args.modes] if window % 2 == 0 else [*args.modes, "jax"]
                         for side in sides:
                             time.sleep(PAIR_GAP_S)
+                            start = time.perf_counter()
                             seconds = worker.window(n) if side == "jax" else runs[side](n)
+                            window_seconds += time.perf_counter() - start
                             rates[side].append(n / seconds)
+                    stolen_after = stolen_seconds()
+                    if stolen_before is not None and stolen_after is not None and window_seconds > 0:
+                        # (the rests between windows are short; their stolen time is counted as the windows')
+                        share = (stolen_after - stolen_before) / (window_seconds * (os.cpu_count() or 1))
+                        steal.setdefault((algo, name), []).append(share)
                 jax_median = statistics.median(rates["jax"])
                 results.setdefault((algo, name, "jax"), []).append(jax_median)
                 print(f"round {round_index + 1} {algo:18} {name:6} jax {worker.ready['jax']:8} {jax_median:8.2f} updates/s", flush=True)
@@ -495,6 +516,10 @@ def side_by_side(args: argparse.Namespace) -> None:
         print("\nJAX side: 'ours in JAX' is benchmarks/jax_fql.py (our JAX writing of the FQL/CFQL update); "
               "'authors'' is the agent of the Value Flows code (benchmarks/jax_reference.py), its get_config() "
               "defaults with the row's hidden sizes; '(ref)' marks a stand-in (no public reference of that algorithm)")
+    if steal:
+        print("\nCPU time stolen by the hypervisor during the timed windows (/proc/stat, per round; above a few "
+              "percent the machine was shared and the rates of that round are less comparable): " + ", ".join(
+                  f"{a} {n} {' / '.join(f'{100 * v:.0f}%' for v in values)}" for (a, n), values in steal.items()))
     print("\nfirst update (s; compilation included): " + ", ".join(
         f"{a} {n} {m} {v:.1f}" for (a, n, m), v in firsts.items()))
 

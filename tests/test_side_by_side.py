@@ -189,3 +189,35 @@ def test_serve_takes_one_network_and_one_algorithm():
         jax_fql.main(["--serve", "--nets", "3x256", "4x512", "--algos", "fql"])
     with pytest.raises(SystemExit, match="--serve takes one network"):
         jax_reference.main(["--agents-dir", "/vf", "--serve", "--nets", "3x256", "--algos", "iql", "rebrac"])
+
+
+def test_the_run_reports_the_cpu_time_stolen_during_its_windows(monkeypatch, capsys):
+    """On a shared virtual machine the hypervisor's steal time (``/proc/stat``) is what changes the rates from
+    one minute to the next: the run prints its share of the timed windows' CPU time, per round."""
+    import os
+    import time
+
+    log = []
+
+    class SlowWorker(FakeWorker):
+        def window(self, n):
+            time.sleep(0.05)
+            return super().window(n)
+
+    monkeypatch.setattr(throughput, "start_jax_worker", lambda *a, **k: SlowWorker(1, log))
+    monkeypatch.setattr(throughput, "prepare", fake_prepare(log))
+    cpus = os.cpu_count() or 1
+    readings = iter([100.0, 100.0 + 0.05 * cpus])  # as much stolen as the JAX window's whole 0.05 s
+    monkeypatch.setattr(throughput, "stolen_seconds", lambda: next(readings))
+    throughput.main(["--jax", "--algos", "fql", "--rounds", "1", *TINY])
+    out = capsys.readouterr().out
+    (line,) = [l for l in out.splitlines() if l.startswith("CPU time stolen")]
+    share = int(line.rsplit("fql 1x16 ", 1)[1].rstrip("%"))
+    assert 50 <= share <= 100  # the windows took the JAX window's 0.05 s and a little more
+
+
+def test_stolen_seconds_reads_proc_stat_or_gives_none(monkeypatch):
+    value = throughput.stolen_seconds()
+    assert value is None or value >= 0.0
+    monkeypatch.setattr(throughput, "open", lambda *a, **k: (_ for _ in ()).throw(OSError("no /proc")), raising=False)
+    assert throughput.stolen_seconds() is None
