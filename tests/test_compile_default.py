@@ -161,3 +161,48 @@ def test_auto_compiles_a_long_run_and_reports_the_compile_time():
     model._record_logs()
     assert model.logger.name_to_value["train/compile_time_s"] == model.compile_time_s
     assert model._choose_compile(10)  # compiled already: a short run goes on compiled
+
+
+def test_auto_precision_is_bf16_only_in_the_compiled_long_run_on_a_cpu_with_bf16_units(monkeypatch):
+    """``precision="auto"``: bf16 autocast exactly when ``torch_compile="auto"`` compiles the update, on a CPU
+    with bf16 units, for an algorithm that sets ``auto_bf16``; fp32 (no autocast) in every other case."""
+    from sb3_cfql import CFQL
+
+    autocast_seen = []
+
+    def capture(fn, **kwargs):
+        def compiled(*args, **kw):
+            autocast_seen.append(th.is_autocast_enabled("cpu"))
+            return fn(*args, **kw)
+
+        return compiled
+
+    monkeypatch.setattr(offline_algorithm, "_cpp_compiler", lambda: "/usr/bin/g++")
+    monkeypatch.setattr(offline_algorithm, "cpu_has_bf16", lambda: True)
+    monkeypatch.setattr(th, "compile", capture)
+    monkeypatch.setattr(CFQL, "auto_bf16", True)
+    model = make_model(precision="auto")
+    assert not model._bf16()  # nothing compiled: eager fp32 (short runs, tests)
+    assert model._choose_compile(AUTO_COMPILE_MIN_UPDATES) and model._bf16()
+    model._losses(make_batch())
+    assert autocast_seen == [True] and model.compiled_gemm == "bf16"
+    with th.no_grad():  # validation of the same run: eager, in the run's precision
+        assert model._losses(make_batch())["total_loss"].dtype == th.float32
+    with pytest.warns(RuntimeWarning, match="could not compile"):
+        model._fall_back_to_eager("a test")
+    assert not model._bf16()  # eager again after a failed compilation: fp32
+
+    explicit = make_model(precision="auto", torch_compile=True)
+    assert explicit._choose_compile(1) and not explicit._bf16()  # an explicit compile keeps fp32
+    monkeypatch.setattr(offline_algorithm, "cpu_has_bf16", lambda: False)
+    model = make_model(precision="auto")
+    assert model._choose_compile(AUTO_COMPILE_MIN_UPDATES) and not model._bf16()  # emulated bf16 is slower
+    monkeypatch.setattr(offline_algorithm, "cpu_has_bf16", lambda: True)
+    monkeypatch.setattr(CFQL, "auto_bf16", False)
+    assert not model._bf16()  # an algorithm without measured bf16 learning
+    assert make_model(precision="bf16")._bf16() and not make_model(precision="fp32")._bf16()
+    monkeypatch.setattr(CFQL, "auto_bf16", True)
+    from tests.test_pixels import small_cnn_model
+
+    pixels = small_cnn_model(precision="auto")
+    assert pixels._choose_compile(AUTO_COMPILE_MIN_UPDATES) and not pixels._bf16()  # images: not measured

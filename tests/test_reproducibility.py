@@ -124,6 +124,21 @@ def test_bf16_precision_trains_close_to_fp32():
     assert all(p.dtype == th.float32 for p in model.policy.parameters())
 
 
+@needs_compiler
+def test_compiled_bf16_update_follows_the_eager_bf16_update():
+    """``torch_compile=True`` with ``precision="bf16"``: autocast's bfloat16 products inside the compiled graph
+    (also the critic's width-1 layer, whose backward products take autocast's dtype) give the eager bf16 run's
+    losses to bf16 rounding (measured: mean relative difference at most 0.007) and float32 parameters."""
+    models = []
+    eager = loss_trace(n_updates=20, precision="bf16")
+    compiled = loss_trace(n_updates=20, precision="bf16", torch_compile=True, models=models)
+    assert th.isfinite(compiled).all()
+    rel = ((compiled - eager).abs() / (eager.abs() + 1e-2)).mean(dim=0)
+    assert (rel < 0.03).all(), rel
+    assert models[0].compiled_gemm == "bf16"
+    assert all(p.dtype == th.float32 for p in models[0].policy.parameters())
+
+
 def test_bad_precision_and_compile_arguments_are_rejected():
     with pytest.raises(ValueError, match="precision"):
         make_model(precision="fp8")

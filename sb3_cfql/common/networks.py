@@ -183,6 +183,9 @@ class _WidthOneBmm(th.autograd.Function):
     @staticmethod
     def backward(ctx, grad: th.Tensor):  # type: ignore[no-untyped-def]
         x, w = ctx.saved_tensors
+        # Under bf16 autocast the forward product, so ``grad``, is bfloat16 while ``x`` and ``w`` are not: the
+        # backward products take autocast's dtype too (the weight gradient returns to float32 in autograd).
+        x, w = x.to(grad.dtype), w.to(grad.dtype)
         grad_x = th.bmm(grad, w.transpose(1, 2)) if ctx.needs_input_grad[0] else None
         grad_w = _extern_bmm(grad.transpose(1, 2), x).transpose(1, 2) if ctx.needs_input_grad[1] else None
         return grad_x, grad_w

@@ -26,6 +26,7 @@ A subclass implements:
 
 from __future__ import annotations
 
+import functools
 import inspect
 import io
 import os
@@ -60,7 +61,7 @@ from sb3_cfql.common.validation import (
 
 SelfOfflineAlgorithm = TypeVar("SelfOfflineAlgorithm", bound="OfflineAlgorithm")
 
-PRECISIONS = ("fp32", "bf16")
+PRECISIONS = ("auto", "fp32", "bf16")
 SUCCESS_TIMINGS = ("post", "pre")
 
 #: ``torch_compile="auto"`` compiles only on these device types, where compiling was measured to pay
@@ -73,6 +74,16 @@ AUTO_COMPILE_MIN_UPDATES = 20_000
 #: the graph's ~100 kernels from generated C++ instead of Python (paired windows: +5-9% updates/s for FQL
 #: 3 x 256, +3-6% for CFQL; README, "Speed")
 AUTO_COMPILE_OPTIONS: Dict[str, Dict[str, Any]] = {"cpu": dict(options={"cpp_wrapper": True})}
+
+
+@functools.lru_cache(maxsize=None)
+def cpu_has_bf16() -> bool:
+    """Whether this CPU multiplies bfloat16 in hardware (AVX512-BF16 or AMX) with oneDNN available: there autocast's
+    bf16 products run several times the fp32 rate. Elsewhere bf16 is emulated and slower than fp32 (README, "Speed")."""
+    if not th.backends.mkldnn.is_available():
+        return False
+    checks = (getattr(th.cpu, "_is_avx512_bf16_supported", None), getattr(th.cpu, "_is_amx_tile_supported", None))
+    return any(check is not None and bool(check()) for check in checks)
 
 
 class NonFiniteLossError(FloatingPointError):
@@ -130,8 +141,11 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
         compiled update pays the compilation (inductor caches it on disk), logged as
         ``train/compile_time_s``. The random numbers are drawn outside the compiled graph, so the losses
         follow the eager ones to float32 rounding
-    :param precision: "fp32" (default) or "bf16": run the networks' matmuls and convolutions under
-        ``torch.autocast`` in bfloat16 (parameters, optimizer and the loss arithmetic stay float32)
+    :param precision: "fp32" or "bf16": run the networks' matmuls and convolutions under ``torch.autocast`` in
+        bfloat16 (parameters, optimizer and the loss arithmetic stay float32). "auto": bf16 while
+        ``torch_compile="auto"`` compiles the update on a CPU with bf16 units (:func:`cpu_has_bf16`), for state
+        observations and the algorithms whose bf16 learning was measured against fp32 (``auto_bf16``); fp32
+        otherwise. Each algorithm documents its default
     :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...)
     :param stats_window_size: window size for the rollout logging (online)
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
@@ -152,6 +166,9 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
     #: inductor options that ``torch_compile="auto"`` adds to ``AUTO_COMPILE_OPTIONS`` on the CPU for this
     #: algorithm, where paired windows measured them faster (README, "Speed"); none by default
     auto_compile_cpu_options: ClassVar[Dict[str, Any]] = {}
+    #: ``precision="auto"`` runs this algorithm's compiled long-run update in bf16 on a CPU with bf16 units: set
+    #: only where several seeds measured bf16 learning as fp32 does (README, "Speed")
+    auto_bf16: ClassVar[bool] = False
 
     def __init__(
         self,
@@ -501,6 +518,20 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
                 th._foreach_add_(target_params, online_params, alpha=self.tau)
 
     # --------------------------------------------------------------------------------- compilation
+    def _bf16(self) -> bool:
+        """Whether the networks' products run under bf16 autocast now (``precision``; "auto" follows what
+        ``torch_compile="auto"`` chose for the current ``learn`` call)."""
+        if self.precision == "auto":
+            return (
+                self.auto_bf16
+                and self.torch_compile == "auto"
+                and self._compiling()
+                and self.device.type == "cpu"
+                and not _has_image_obs(self.observation_space)  # (measured on state observations only)
+                and cpu_has_bf16()
+            )
+        return self.precision == "bf16"
+
     def _compiling(self) -> bool:
         """Whether the training losses go through ``torch.compile`` now."""
         if self.torch_compile == "auto":
@@ -582,17 +613,25 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
                 th.compiler.cudagraph_mark_step_begin()
         if noises is None:  # (drawn outside the graph, see ``_update``)
             noises = self.draw_noises(batch.actions)
-        if self.precision == "bf16":
+        if self._bf16():
             with th.autocast(device_type=self.device.type, dtype=th.bfloat16):
                 return fn(batch, noises=noises, **inputs, **extras)
         return fn(batch, noises=noises, **inputs, **extras)
 
     def _choose_compiled_gemm(self) -> None:
-        """On CPU, the library of the compiled update's products: oneDNN where it measured at least
+        """On CPU, the library of the compiled update's fp32 products: oneDNN where it measured at least
         ``onednn.MIN_SPEEDUP`` times MKL's rate on this model's shapes (or as ``SB3_CFQL_CPU_GEMM`` says),
-        MKL otherwise (``sb3_cfql.common.onednn``; eager mode always uses MKL)."""
+        MKL otherwise (``sb3_cfql.common.onednn``; eager mode always uses MKL). Under ``precision="bf16"`` the
+        products are autocast's bfloat16 matmuls, which PyTorch runs with oneDNN itself ("bf16")."""
         if self.device.type != "cpu":
             self.compiled_gemm, self.compiled_gemm_speedup = None, None
+            return
+        if self._bf16():
+            onednn.mark(self.policy, False)
+            self.compiled_gemm, self.compiled_gemm_speedup = "bf16", None
+            if self.verbose >= 1:
+                why = ": this CPU has bf16 units; precision='fp32' keeps float32" if self.precision == "auto" else ""
+                print(f"{self.algorithm_name}: the compiled update's products run in bf16 (precision={self.precision!r}{why})")
             return
         use, speedup = onednn.choose(self.policy, self.batch_size, self.device)
         switched = onednn.mark(self.policy, use)

@@ -70,7 +70,8 @@ class FBRAC(OfflineAlgorithm):
         :class:`~sb3_cfql.common.offline_algorithm.OfflineAlgorithm`), ``True`` or a dict of arguments always,
         ``False`` never. FBRAC's update (two 10-step Euler integrations, one of them differentiated) is many
         small kernels, which compilation fuses
-    :param precision: "fp32" (default) or "bf16" (autocast for the matmuls)
+    :param precision: "fp32" (default) or "bf16" (autocast for the matmuls); "auto" is fp32 for this algorithm
+        (its bf16 learning has not been measured against fp32)
     :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...)
     :param stats_window_size: window size for the rollout logging (online)
     :param tensorboard_log: the log location for tensorboard (if None, no logging)

@@ -101,7 +101,8 @@ class IQN(OfflineAlgorithm):
     :param torch_compile: "auto" (default): compile the updates of a long ``learn`` call when a C++ compiler is
         present, eager otherwise (see :class:`~sb3_cfql.common.offline_algorithm.OfflineAlgorithm`); ``True``,
         ``False`` or a dict of ``torch.compile`` arguments
-    :param precision: "fp32" (default) or "bf16" (autocast for the matmuls)
+    :param precision: "fp32" (default) or "bf16" (autocast for the matmuls); "auto" is fp32 for this algorithm
+        (its bf16 learning has not been measured against fp32)
     :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...);
         the network arguments above are IQN's own and may not be repeated here
     :param stats_window_size: window size for the rollout logging (online)
