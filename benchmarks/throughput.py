@@ -175,7 +175,7 @@ def prepare(
     if count_flops:
         flops = flops_per_update(make_model(algo, net_arch, pixels, batch_size, str(device), **kwargs), batches[0])
     model = make_model(algo, net_arch, pixels, batch_size, str(device), **mode_kwargs(mode), **kwargs)
-    if mode == "default":
+    if mode.startswith("default"):
         model._choose_compile(LONG_RUN)  # what a long learn() call chooses under torch_compile="auto"
     if hasattr(model, "disc_decay_steps"):
         model.disc_decay_steps = 1_000_000
@@ -194,7 +194,7 @@ def prepare(
     run(max(warmup, 2))
     info = dict(
         compiled=model._compiling(),
-        gemm=model.compiled_gemm,  # the compiled update's products: "onednn" or "mkl" (None: eager or not CPU)
+        gemm=model.compiled_gemm,  # the compiled update's products: "onednn", "mkl" or "bf16" (None: eager or not CPU)
         first_update_s=first,
         gflop_per_update=None if flops is None else flops / 1e9,
     )
@@ -226,7 +226,7 @@ def measure(
     )
 
 
-MODES = ("default", "eager", "compile", "bf16", "compile+bf16", "graphs", "graphs+bf16")
+MODES = ("default", "default+bf16", "eager", "compile", "bf16", "compile+bf16", "graphs", "graphs+bf16")
 #: the length of run the "default" mode stands for (the reference's 1M offline updates)
 LONG_RUN = 1_000_000
 #: the algorithms whose update benchmarks/jax_fql.py writes in JAX
@@ -240,6 +240,8 @@ def mode_kwargs(mode: str) -> Dict[str, object]:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     if mode == "default":
         return {}
+    if mode == "default+bf16":
+        return dict(precision="bf16")
     parts = mode.split("+")
     compile_arg: object = dict(mode="reduce-overhead") if "graphs" in parts else "compile" in parts
     return dict(torch_compile=compile_arg, precision="bf16" if "bf16" in parts else "fp32")
@@ -507,7 +509,7 @@ def side_by_side(args: argparse.Namespace) -> None:
             row = f"| {algo} | {name} | {jax_side(algo)} | {' / '.join(_rate(v) for v in jax_rates)} |"
             for mode in args.modes:
                 gemm = gemms[(algo, name, mode)]
-                tag = f" (compiled{', ' + gemm if gemm else ''})" if compiled[(algo, name, mode)] and mode == "default" else ""
+                tag = f" (compiled{', ' + gemm if gemm else ''})" if compiled[(algo, name, mode)] and mode.startswith("default") else ""
                 pairs = ratios[(algo, name, mode)]
                 row += (f" {' / '.join(_rate(v) for v in results[(algo, name, mode)])}{tag} | "
                         f"{statistics.median(pairs):.2f}x ({min(pairs):.2f}-{max(pairs):.2f}) |")
