@@ -19,7 +19,8 @@ are counted with ``torch.utils.flop_counter`` (matmuls and convolutions, forward
 GEMM reference is a ``256 x 512 x 512`` fp32 matmul timed in the same run.
 
 Modes: ``default`` (the constructor's defaults, as a long ``learn`` call sets them up: ``torch_compile="auto"``
-chooses for a run of 1M updates), ``eager`` (``torch_compile=False``, fp32), ``compile``
+chooses for a run of 1M updates; CFQL and FQL then run in bf16 on a CPU with bf16 units, ``precision="auto"``),
+``default+bf16`` (the same with ``precision="bf16"``: bf16 for every algorithm), ``eager`` (``torch_compile=False``, fp32), ``compile``
 (``torch_compile=True``: the loss graph, forward and backward, compiled by inductor; its compilation is in
 the warm-up, not in the timed windows, and is printed as "1st upd s"), ``bf16``
 (``precision="bf16"``: matmuls under bfloat16 autocast) and ``compile+bf16``; on CUDA also ``graphs`` and ``graphs+bf16`` (compiled with
@@ -235,7 +236,7 @@ JAX_ALGOS = ("fql", "cfql")
 
 def mode_kwargs(mode: str) -> Dict[str, object]:
     """The algorithm's keyword arguments of a benchmark mode ("graphs": compiled with CUDA graphs, CUDA only;
-    "default": none, the constructor's defaults)."""
+    "default": none, the constructor's defaults; "default+bf16": those with ``precision="bf16"``)."""
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     if mode == "default":

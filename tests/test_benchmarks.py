@@ -317,6 +317,7 @@ def test_throughput_benchmark_prints_a_row_per_configuration_and_mode(capsys):
     with pytest.raises(ValueError, match="mode"):
         throughput.mode_kwargs("fp8")
     assert throughput.mode_kwargs("graphs+bf16") == dict(torch_compile=dict(mode="reduce-overhead"), precision="bf16")
+    assert throughput.mode_kwargs("default") == {} and throughput.mode_kwargs("default+bf16") == dict(precision="bf16")
     throughput.main(["--nets", "1x16", "--algos", "fql", "--modes", "graphs", "--device", "cpu"])
     assert "CUDA graphs need a CUDA device; skipped" in capsys.readouterr().out
 

@@ -206,3 +206,21 @@ def test_auto_precision_is_bf16_only_in_the_compiled_long_run_on_a_cpu_with_bf16
 
     pixels = small_cnn_model(precision="auto")
     assert pixels._choose_compile(AUTO_COMPILE_MIN_UPDATES) and not pixels._bf16()  # images: not measured
+
+
+def test_cfql_and_fql_default_to_auto_precision_the_baselines_to_fp32(monkeypatch):
+    """bf16's learning was measured for CFQL (and FQL, the same networks and losses less the discriminator)
+    only: the baselines keep fp32 by default, and their "auto" is fp32 too."""
+    from sb3_cfql import FQL
+    from sb3_cfql.registry import ALGOS
+    from tests.test_baselines import make
+
+    monkeypatch.setattr(offline_algorithm, "_cpp_compiler", lambda: "/usr/bin/g++")
+    monkeypatch.setattr(offline_algorithm, "cpu_has_bf16", lambda: True)
+    for cls in (ALGOS["cfql"], FQL):
+        model = make_model(cls)
+        assert model.precision == "auto" and model._choose_compile(AUTO_COMPILE_MIN_UPDATES) and model._bf16()
+    for name in ("iql", "rebrac", "fbrac", "iqn", "ifql", "value_flows", "causal_value_flows"):
+        assert make(ALGOS[name]).precision == "fp32", name
+        model = make(ALGOS[name], precision="auto")
+        assert model._choose_compile(AUTO_COMPILE_MIN_UPDATES) and not model._bf16(), name

@@ -110,9 +110,12 @@ class CFQL(CausalObjective, OfflineAlgorithm):
         update pays the compilation (``train/compile_time_s``; inductor caches it on disk). The random numbers
         are drawn outside the compiled graph, so the losses follow the eager ones to float32 rounding
         (tested over 200 updates)
-    :param precision: "fp32" (default) or "bf16": run the networks' matmuls and convolutions under
-        ``torch.autocast`` in bfloat16 (parameters, Adam and the loss arithmetic stay float32). Opt-in;
-        measured faster on CPUs with bf16 units, for wide networks or with ``torch_compile`` (README, "Speed")
+    :param precision: "auto" (default), "fp32" or "bf16". "bf16" runs the networks' matmuls and convolutions
+        under ``torch.autocast`` in bfloat16 (parameters, Adam and the loss arithmetic stay float32). "auto" is
+        bf16 only while ``torch_compile="auto"`` compiles a long run's update on a CPU with bf16 units
+        (AVX512-BF16 or AMX) for state observations, where it measured 1.4-1.8x the fp32 update's speed and
+        learned as fp32 did over three seeds (README, "Speed"); fp32 everywhere else (eager runs, explicit
+        ``torch_compile``, pixels, GPUs). ``"fp32"`` keeps float32 always
     :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...)
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param verbose: verbosity level: 0 no output, 1 info, 2 debug
@@ -130,6 +133,8 @@ class CFQL(CausalObjective, OfflineAlgorithm):
     plain_objective: ClassVar[str] = "fql"
     online_objectives: ClassVar[Tuple[str, ...]] = ONLINE_OBJECTIVES
     val_loss_keys: ClassVar[Tuple[str, ...]] = ("critic_loss", "bc_flow_loss", "distill_loss", "disc_loss", "q", "total_loss")
+    #: ``precision="auto"``: bf16 in the compiled long run on a CPU with bf16 units (README, "Speed")
+    auto_bf16: ClassVar[bool] = True
 
     def __init__(
         self,
@@ -162,7 +167,7 @@ class CFQL(CausalObjective, OfflineAlgorithm):
         storage_device: str = "cpu",
         check_finite: bool = True,
         torch_compile: Union[bool, str, Dict[str, Any]] = "auto",
-        precision: str = "fp32",
+        precision: str = "auto",
         policy_kwargs: Optional[Dict[str, Any]] = None,
         stats_window_size: int = 100,
         tensorboard_log: Optional[str] = None,
