@@ -114,8 +114,9 @@ class CFQL(CausalObjective, OfflineAlgorithm):
         under ``torch.autocast`` in bfloat16 (parameters, Adam and the loss arithmetic stay float32). "auto" is
         bf16 only while ``torch_compile="auto"`` compiles a long run's update on a CPU with bf16 units
         (AVX512-BF16 or AMX) for state observations, where FQL's update measured 1.5-1.8x the fp32 one's speed
-        and CFQL's success over three seeds matched fp32's within the evaluation's noise (README, "Speed"); fp32 everywhere else (eager runs, explicit
-        ``torch_compile``, pixels, GPUs). ``"fp32"`` keeps float32 always
+        and CFQL's success over three seeds matched fp32's within the evaluation's noise (README, "Speed");
+        fp32 everywhere else (eager runs, explicit ``torch_compile``, pixels, GPUs). ``"fp32"`` keeps float32
+        always
     :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...)
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param verbose: verbosity level: 0 no output, 1 info, 2 debug
