@@ -19,7 +19,7 @@ are counted with ``torch.utils.flop_counter`` (matmuls and convolutions, forward
 GEMM reference is a ``256 x 512 x 512`` fp32 matmul timed in the same run.
 
 Modes: ``default`` (the constructor's defaults, as a long ``learn`` call sets them up: ``torch_compile="auto"``
-chooses for a run of 1M updates; CFQL and FQL then run in bf16 on a CPU with bf16 units, ``precision="auto"``),
+chooses for a run of 1M updates; CFQL, FQL and IFQL then run in bf16 on a CPU with bf16 units, ``precision="auto"``),
 ``default+bf16`` (the same with ``precision="bf16"``: bf16 for every algorithm), ``eager`` (``torch_compile=False``, fp32), ``compile``
 (``torch_compile=True``: the loss graph, forward and backward, compiled by inductor; its compilation is in
 the warm-up, not in the timed windows, and is printed as "1st upd s"), ``bf16``

@@ -208,9 +208,10 @@ def test_auto_precision_is_bf16_only_in_the_compiled_long_run_on_a_cpu_with_bf16
     assert pixels._choose_compile(AUTO_COMPILE_MIN_UPDATES) and not pixels._bf16()  # images: not measured
 
 
-def test_cfql_and_fql_default_to_auto_precision_the_baselines_to_fp32(monkeypatch):
-    """bf16's learning was measured for CFQL (and FQL, the same networks and losses less the discriminator)
-    only: the baselines keep fp32 by default, and their "auto" is fp32 too."""
+def test_auto_precision_is_the_default_where_bf16_learning_was_measured_fp32_elsewhere(monkeypatch):
+    """bf16's success matched fp32's over three seeds each for CFQL (and FQL, the same networks and losses
+    less the discriminator) and IFQL: they default to "auto". The other baselines keep fp32 by default, and
+    their "auto" is fp32 too."""
     from sb3_cfql import FQL
     from sb3_cfql.registry import ALGOS
     from tests.test_baselines import make
@@ -220,7 +221,13 @@ def test_cfql_and_fql_default_to_auto_precision_the_baselines_to_fp32(monkeypatc
     for cls in (ALGOS["cfql"], FQL):
         model = make_model(cls)
         assert model.precision == "auto" and model._choose_compile(AUTO_COMPILE_MIN_UPDATES) and model._bf16()
-    for name in ("iql", "rebrac", "fbrac", "iqn", "ifql", "value_flows", "causal_value_flows"):
+    for name in ("ifql",):
+        model = make(ALGOS[name])
+        assert model.precision == "auto", name
+        assert model._choose_compile(AUTO_COMPILE_MIN_UPDATES) and model._bf16(), name
+        model.precision = "fp32"
+        assert not model._bf16(), name
+    for name in ("iql", "rebrac", "fbrac", "iqn", "value_flows", "causal_value_flows"):
         assert make(ALGOS[name]).precision == "fp32", name
         model = make(ALGOS[name], precision="auto")
         assert model._choose_compile(AUTO_COMPILE_MIN_UPDATES) and not model._bf16(), name

@@ -62,8 +62,12 @@ class IFQL(OfflineAlgorithm):
     :param torch_compile: "auto" (default): compile the updates of a long ``learn`` call when a C++ compiler is
         present, eager otherwise (see :class:`~sb3_cfql.common.offline_algorithm.OfflineAlgorithm`); ``True``,
         ``False`` or a dict of ``torch.compile`` arguments
-    :param precision: "fp32" (default) or "bf16" (autocast for the matmuls); "auto" is fp32 for this algorithm
-        (its bf16 learning has not been measured against fp32)
+    :param precision: "auto" (default), "fp32" or "bf16". "bf16" runs the networks' matmuls under
+        ``torch.autocast`` in bfloat16 (parameters, Adam and the loss arithmetic stay float32). "auto" is bf16 only
+        while ``torch_compile="auto"`` compiles a long run's update on a CPU with bf16 units (AVX512-BF16 or AMX)
+        for state observations, where IFQL's update ran 1.2-1.5x as fast as in fp32 and its success over three
+        seeds matched fp32's within the evaluation's noise (README, "Speed"); fp32 everywhere else (eager runs,
+        explicit ``torch_compile``, pixels, GPUs). ``"fp32"`` keeps float32 always
     :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``layer_norm``, ``actor_layer_norm``,
         ``features_extractor_class``, ...)
     :param stats_window_size: window size for the rollout logging (online)
@@ -83,6 +87,8 @@ class IFQL(OfflineAlgorithm):
     val_loss_keys: ClassVar[Tuple[str, ...]] = ("value_loss", "critic_loss", "actor_loss", "v", "q", "total_loss")
     #: the reference evaluates with fresh noise (its temperature argument is ignored by this agent)
     eval_deterministic: ClassVar[bool] = False
+    #: ``precision="auto"``: bf16 in the compiled long run on a CPU with bf16 units (README, "Speed")
+    auto_bf16: ClassVar[bool] = True
     #: a layer's GELU feeds its LayerNorm: inductor otherwise recomputes the GELU (a rational tanh of about 45
     #: operations) in each pass of the norm and of its backward; realized once it measured +8-9% updates/s at
     #: 3 x 256 in paired windows, +-5% (no clear change) at 4 x 512; FQL and ReBRAC measured no gain
@@ -114,7 +120,7 @@ class IFQL(OfflineAlgorithm):
         storage_device: str = "cpu",
         check_finite: bool = True,
         torch_compile: Union[bool, str, Dict[str, Any]] = "auto",
-        precision: str = "fp32",
+        precision: str = "auto",
         policy_kwargs: Optional[Dict[str, Any]] = None,
         stats_window_size: int = 100,
         tensorboard_log: Optional[str] = None,
