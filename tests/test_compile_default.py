@@ -221,12 +221,10 @@ def test_auto_precision_is_the_default_where_bf16_learning_was_measured_fp32_els
     for cls in (ALGOS["cfql"], FQL):
         model = make_model(cls)
         assert model.precision == "auto" and model._choose_compile(AUTO_COMPILE_MIN_UPDATES) and model._bf16()
-    for name in ("ifql",):
-        model = make(ALGOS[name])
-        assert model.precision == "auto", name
-        assert model._choose_compile(AUTO_COMPILE_MIN_UPDATES) and model._bf16(), name
-        model.precision = "fp32"
-        assert not model._bf16(), name
+    ifql = make(ALGOS["ifql"])
+    assert ifql.precision == "auto" and ifql._choose_compile(AUTO_COMPILE_MIN_UPDATES) and ifql._bf16()
+    ifql.precision = "fp32"
+    assert not ifql._bf16()
     for name in ("iql", "rebrac", "fbrac", "iqn", "value_flows", "causal_value_flows"):
         assert make(ALGOS[name]).precision == "fp32", name
         model = make(ALGOS[name], precision="auto")
