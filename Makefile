@@ -1,12 +1,16 @@
 # The two commands of the README:
 #   make demo   generate a small cube-single dataset, train CFQL and FQL briefly, evaluate, print a table
-#   make test   run the test suite (excludes tests marked slow)
+#   make test   run the test suite (excludes tests marked slow), in TEST_JOBS processes (pytest-xdist, whole
+#               files per process; TEST_JOBS=1 runs it in one)
 # Both create the virtual environment from nothing. torch is pinned exactly first so that pip takes
 # the CPU wheel instead of resolving a CUDA build (users elsewhere keep their own torch).
 PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 TORCH_PIN ?= torch==2.13.0
+# Test processes: each runs torch on one thread (tests/conftest.py), so two use both cores of a 2-core machine.
+TEST_JOBS ?= 2
+PYTEST_JOBS := $(if $(filter 1,$(TEST_JOBS)),,-n $(TEST_JOBS) --dist loadfile)
 export MUJOCO_GL ?= egl
 
 .PHONY: install test test-all demo bench clean
@@ -21,11 +25,11 @@ $(VENV)/.installed: pyproject.toml
 install: $(VENV)/.installed
 
 test: $(VENV)/.installed
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q $(PYTEST_JOBS)
 
 test-all: $(VENV)/.installed
 	$(PY) -m pip install -q -e ".[test,bench]"
-	$(PY) -m pytest -q -m ""
+	$(PY) -m pytest -q -m "" $(PYTEST_JOBS)
 
 demo: $(VENV)/.installed
 	$(PY) -m sb3_cfql.demo

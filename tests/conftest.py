@@ -8,6 +8,16 @@ import pytest  # noqa: E402
 
 from tests.helpers import make_ogbench_npz  # noqa: E402
 
+
+def pytest_configure(config):
+    """Under pytest-xdist (``make test`` runs ``TEST_JOBS`` processes) each worker's torch runs on one thread:
+    the workers share the machine's cores, and two threads per process on a 2-core machine only add contention."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        import torch as th
+
+        th.set_num_threads(1)
+
+
 @pytest.fixture(autouse=True)
 def _cpu_unless_marked_gpu(request, monkeypatch):
     """The suite builds its batches on the CPU: on a CUDA machine, ``device="auto"`` stays on the CPU
