@@ -29,7 +29,7 @@ test: $(VENV)/.installed
 
 test-all: $(VENV)/.installed
 	$(PY) -m pip install -q -e ".[test,bench]"
-	$(PY) -m pytest -q -m "" $(PYTEST_JOBS)
+	$(PY) -m pytest -q -m ""
 
 demo: $(VENV)/.installed
 	$(PY) -m sb3_cfql.demo
