@@ -127,8 +127,34 @@ def test_auto_compiles_with_the_algorithms_cpu_options(monkeypatch, algo):
     model = make_model() if algo == "cfql" else make(cls)
     assert model._choose_compile(AUTO_COMPILE_MIN_UPDATES)
     model._losses(make_batch())
-    expected = {"cpp_wrapper": True, **({} if algo == "cfql" else {"realize_opcount_threshold": 20})}
+    expected = {
+        "cpp_wrapper": True,
+        "cpp.enable_floating_point_contract_flag": "fast",
+        **({} if algo == "cfql" else {"realize_opcount_threshold": 20}),
+    }
     assert seen["options"] == expected and seen["dynamic"] is False
+
+
+@needs_compiler
+def test_the_auto_cpu_options_fuse_multiply_adds_without_changing_the_process_float_state():
+    """A graph compiled with the CPU options of "auto" computes a GELU-like polynomial within float32 rounding of
+    eager, and loading it leaves subnormal floats alone in eager PyTorch and NumPy (an option that links
+    ``crtfastmath.o`` would turn on flush-to-zero for the whole process)."""
+    import numpy as np
+
+    options = offline_algorithm.AUTO_COMPILE_OPTIONS["cpu"]["options"]
+    assert options["cpp.enable_floating_point_contract_flag"] == "fast"
+
+    def poly(x):
+        u2 = x * x
+        return x * (((u2 * 1.5e-5 + 6.4e-4) * u2 + 4.9e-3) / ((u2 * 1.2e-4 + 2.3e-3) * u2 + 4.9e-3))
+
+    x = th.linspace(-8.0, 8.0, 4099)
+    compiled = th.compile(poly, dynamic=False, options=options)
+    assert th.allclose(compiled(x), poly(x), rtol=1e-6, atol=1e-6)
+    tiny = th.tensor([1e-39, -3e-39])
+    assert (tiny * 1.0).ne(0).all(), "eager float32 flushes subnormals to zero after loading a compiled graph"
+    assert np.float32(1e-38) / np.float32(1e3) != 0.0, "NumPy flushes subnormals to zero after a compiled graph"
 
 
 def test_validation_stays_eager_under_auto(monkeypatch):

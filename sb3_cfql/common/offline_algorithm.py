@@ -72,8 +72,15 @@ AUTO_COMPILE_DEVICES: Tuple[str, ...] = ("cpu",)
 AUTO_COMPILE_MIN_UPDATES = 20_000
 #: ``torch.compile`` arguments of ``torch_compile="auto"`` by device type. CPU: inductor's C++ wrapper calls
 #: the graph's ~100 kernels from generated C++ instead of Python (paired windows: +5-9% updates/s for FQL
-#: 3 x 256, +3-6% for CFQL; README, "Speed")
-AUTO_COMPILE_OPTIONS: Dict[str, Dict[str, Any]] = {"cpu": dict(options={"cpp_wrapper": True})}
+#: 3 x 256, +3-6% for CFQL), and the generated kernels are compiled with ``-ffp-contract=fast``, so that a
+#: multiply followed by an add (the GELU's polynomials, LayerNorm's affine part) becomes one fused
+#: multiply-add (paired A/B on an AVX2 EPYC: +3-5% updates/s for FQL and CFQL at 3 x 256, +2% for FQL at
+#: 4 x 512; README, "Speed"). Inductor's
+#: ``enable_unsafe_math_opt_flag`` is left off: with GCC before 13 it links ``crtfastmath.o`` into the
+#: compiled library, which turns on flush-to-zero for the whole process (eager PyTorch and NumPy included).
+AUTO_COMPILE_OPTIONS: Dict[str, Dict[str, Any]] = {
+    "cpu": dict(options={"cpp_wrapper": True, "cpp.enable_floating_point_contract_flag": "fast"})
+}
 
 
 @functools.lru_cache(maxsize=None)
@@ -133,9 +140,9 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
     :param torch_compile: compile the loss computation (forward and backward) with ``torch.compile``
         (inductor). "auto" (default): compile the training updates of a ``learn`` (or ``learn_online``) call of at least
         ``AUTO_COMPILE_MIN_UPDATES`` updates on a device of ``AUTO_COMPILE_DEVICES`` when a C++ compiler is
-        found (with ``AUTO_COMPILE_OPTIONS``: on CPU inductor's C++ wrapper), eager otherwise (shorter runs,
-        ``_update`` outside ``learn``, validation); a compilation that fails warns once and the run goes on
-        eagerly. ``True`` compiles every call with the defaults
+        found (with ``AUTO_COMPILE_OPTIONS``: on CPU inductor's C++ wrapper and fused multiply-adds), eager
+        otherwise (shorter runs, ``_update`` outside ``learn``, validation); a compilation that fails warns
+        once and the run goes on eagerly. ``True`` compiles every call with the defaults
         (``dynamic=False``), a dict passes ``torch.compile`` keyword arguments (e.g.
         ``dict(mode="reduce-overhead")`` on CUDA); a failure then raises. ``False``: eager. The first
         compiled update pays the compilation (inductor caches it on disk), logged as
