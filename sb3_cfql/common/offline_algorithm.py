@@ -75,9 +75,9 @@ AUTO_COMPILE_MIN_UPDATES = 20_000
 #: 3 x 256, +3-6% for CFQL), and the generated kernels are compiled with ``-ffp-contract=fast``, so that a
 #: multiply followed by an add (the GELU's polynomials, LayerNorm's affine part) becomes one fused
 #: multiply-add (paired A/B on an AVX2 EPYC: +3-5% updates/s for FQL and CFQL at 3 x 256, +2% for FQL at
-#: 4 x 512; README, "Speed"). Inductor's
-#: ``enable_unsafe_math_opt_flag`` is left off: with GCC before 13 it links ``crtfastmath.o`` into the
-#: compiled library, which turns on flush-to-zero for the whole process (eager PyTorch and NumPy included).
+#: 4 x 512; README, "Speed"). Inductor's ``enable_unsafe_math_opt_flag`` is left off: with GCC before 13 it
+#: links ``crtfastmath.o`` into the compiled library, which turns on flush-to-zero for the whole process
+#: (eager PyTorch and NumPy included).
 AUTO_COMPILE_OPTIONS: Dict[str, Dict[str, Any]] = {
     "cpu": dict(options={"cpp_wrapper": True, "cpp.enable_floating_point_contract_flag": "fast"})
 }
