@@ -114,7 +114,7 @@ class CFQL(CausalObjective, OfflineAlgorithm):
         under ``torch.autocast`` in bfloat16 (parameters, Adam and the loss arithmetic stay float32). "auto" is
         bf16 only while ``torch_compile="auto"`` compiles a long run's update on a CPU with bf16 units
         (AVX512-BF16 or AMX) for state observations, where FQL's update measured 1.5-1.8x the fp32 one's speed
-        and CFQL's success over three seeds matched fp32's within the evaluation's noise (README, "Speed");
+        and CFQL's success over three seeds matched fp32's within the evaluation's noise (docs/speed.md);
         fp32 everywhere else (eager runs, explicit ``torch_compile``, pixels, GPUs). ``"fp32"`` keeps float32
         always
     :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...)
@@ -134,7 +134,7 @@ class CFQL(CausalObjective, OfflineAlgorithm):
     plain_objective: ClassVar[str] = "fql"
     online_objectives: ClassVar[Tuple[str, ...]] = ONLINE_OBJECTIVES
     val_loss_keys: ClassVar[Tuple[str, ...]] = ("critic_loss", "bc_flow_loss", "distill_loss", "disc_loss", "q", "total_loss")
-    #: ``precision="auto"``: bf16 in the compiled long run on a CPU with bf16 units (README, "Speed")
+    #: ``precision="auto"``: bf16 in the compiled long run on a CPU with bf16 units (docs/speed.md)
     auto_bf16: ClassVar[bool] = True
 
     def __init__(

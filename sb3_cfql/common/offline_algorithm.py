@@ -75,7 +75,7 @@ AUTO_COMPILE_MIN_UPDATES = 20_000
 #: 3 x 256, +3-6% for CFQL), and the generated kernels are compiled with ``-ffp-contract=fast``, so that a
 #: multiply followed by an add (the GELU's polynomials, LayerNorm's affine part) becomes one fused
 #: multiply-add (paired A/B on an AVX2 EPYC: +3-5% updates/s for FQL and CFQL at 3 x 256, +2% for FQL at
-#: 4 x 512; README, "Speed"). Inductor's ``enable_unsafe_math_opt_flag`` is left off: with GCC before 13 it
+#: 4 x 512; docs/speed.md). Inductor's ``enable_unsafe_math_opt_flag`` is left off: with GCC before 13 it
 #: links ``crtfastmath.o`` into the compiled library, which turns on flush-to-zero for the whole process
 #: (eager PyTorch and NumPy included).
 AUTO_COMPILE_OPTIONS: Dict[str, Dict[str, Any]] = {
@@ -86,7 +86,7 @@ AUTO_COMPILE_OPTIONS: Dict[str, Dict[str, Any]] = {
 @functools.lru_cache(maxsize=None)
 def cpu_has_bf16() -> bool:
     """Whether this CPU multiplies bfloat16 in hardware (AVX512-BF16 or AMX) with oneDNN available: there autocast's
-    bf16 products run several times the fp32 rate. Elsewhere bf16 is emulated and slower than fp32 (README, "Speed")."""
+    bf16 products run several times the fp32 rate. Elsewhere bf16 is emulated and slower than fp32 (docs/speed.md)."""
     if not th.backends.mkldnn.is_available():
         return False
     checks = (getattr(th.cpu, "_is_avx512_bf16_supported", None), getattr(th.cpu, "_is_amx_tile_supported", None))
@@ -171,10 +171,10 @@ class OfflineAlgorithm(OnlineMixin, OffPolicyAlgorithm):
     #: the whole parameter tree does: Adam's moments then decay and its step count advances for all of them
     grads_for_all_params: ClassVar[bool] = False
     #: inductor options that ``torch_compile="auto"`` adds to ``AUTO_COMPILE_OPTIONS`` on the CPU for this
-    #: algorithm, where paired windows measured them faster (README, "Speed"); none by default
+    #: algorithm, where paired windows measured them faster (docs/speed.md); none by default
     auto_compile_cpu_options: ClassVar[Dict[str, Any]] = {}
     #: ``precision="auto"`` runs this algorithm's compiled long-run update in bf16 on a CPU with bf16 units: set
-    #: only where several seeds measured bf16 learning as fp32 does (README, "Speed")
+    #: only where several seeds measured bf16 learning as fp32 does (docs/speed.md)
     auto_bf16: ClassVar[bool] = False
 
     def __init__(

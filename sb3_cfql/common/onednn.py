@@ -4,7 +4,7 @@ PyTorch runs a CPU fp32 ``matmul`` with MKL. On some CPUs MKL does not use the w
 AMD EPYC with AVX-512 it runs its AVX2 code (a 256 x 256 x 256 product: about 210 us, 160 GFLOP/s on 2 cores),
 while oneDNN, which picks its code by the CPU's instruction set, runs the same product with AVX-512 in about
 115 us (XLA, which the JAX reference runs on, about 125 us). On a CPU with AVX2 only, oneDNN's linear (with a
-fused GELU) measured about half MKL's speed. So the choice is measured, not assumed (``README.md``, "Speed"):
+fused GELU) measured about half MKL's speed. So the choice is measured, not assumed (``docs/speed.md``):
 
 - :func:`choose` (called when an update is first compiled on the CPU) times both libraries on the
   model's batch and widest layer, and takes oneDNN when it runs at least ``MIN_SPEEDUP`` times MKL's rate.

@@ -66,7 +66,7 @@ class IFQL(OfflineAlgorithm):
         ``torch.autocast`` in bfloat16 (parameters, Adam and the loss arithmetic stay float32). "auto" is bf16 only
         while ``torch_compile="auto"`` compiles a long run's update on a CPU with bf16 units (AVX512-BF16 or AMX)
         for state observations, where IFQL's update ran 1.2-1.5x as fast as in fp32 and its success over three
-        seeds matched fp32's within the evaluation's noise (README, "Speed"); fp32 everywhere else (eager runs,
+        seeds matched fp32's within the evaluation's noise (docs/speed.md); fp32 everywhere else (eager runs,
         explicit ``torch_compile``, pixels, GPUs). ``"fp32"`` keeps float32 always
     :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``layer_norm``, ``actor_layer_norm``,
         ``features_extractor_class``, ...)
@@ -87,7 +87,7 @@ class IFQL(OfflineAlgorithm):
     val_loss_keys: ClassVar[Tuple[str, ...]] = ("value_loss", "critic_loss", "actor_loss", "v", "q", "total_loss")
     #: the reference evaluates with fresh noise (its temperature argument is ignored by this agent)
     eval_deterministic: ClassVar[bool] = False
-    #: ``precision="auto"``: bf16 in the compiled long run on a CPU with bf16 units (README, "Speed")
+    #: ``precision="auto"``: bf16 in the compiled long run on a CPU with bf16 units (docs/speed.md)
     auto_bf16: ClassVar[bool] = True
     #: a layer's GELU feeds its LayerNorm: inductor otherwise recomputes the GELU (a rational tanh of about 45
     #: operations) in each pass of the norm and of its backward; realized once it measured +8-9% updates/s at

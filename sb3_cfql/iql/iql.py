@@ -72,7 +72,7 @@ class IQL(OfflineAlgorithm):
         ``False`` or a dict of ``torch.compile`` arguments
     :param precision: "fp32" (default) or "bf16" (autocast for the matmuls); "auto" is fp32 for this algorithm:
         in three seeds of each precision on the CPU suite's task neither learned to succeed, so success could not
-        be compared, and bf16's held-out value losses came out higher (README, "Speed")
+        be compared, and bf16's held-out value losses came out higher (docs/speed.md)
     :param policy_kwargs: keyword arguments of the policy (``net_arch``, ``features_extractor_class``, ...)
     :param stats_window_size: window size for the rollout logging (online)
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
