@@ -18,7 +18,8 @@ call is the agent's own ``agent.update(batch)`` (a ``jax.jit`` method of the age
 critic-only and full updates alternate (two compiled graphs, both compiled in the warm-up).
 
 Our registry names map to the reference modules by ``REFERENCE_AGENTS``; ``causal_value_flows`` has no public
-reference and is timed against ``agents/value_flows.py`` ("value_flows (ref)"). Batches are random with the
+reference and is timed against ``agents/value_flows.py`` ("value_flows (ref)"). ``fql`` is the authors' FQL
+agent of the same checkout (``agents/fql.py``), a second JAX side for FQL next to ``benchmarks/jax_fql.py``. Batches are random with the
 cube-single shapes (28-dim observations, 5-dim actions, batch 256, rewards in ``[-1, 0]``, masks, and the
 next actions ReBRAC's loss reads), placed on the device once, as ``benchmarks/jax_fql.py`` does; so this
 measures speed only. ``--json`` prints one line per (algorithm, network) with the keys of
@@ -48,6 +49,7 @@ REFERENCE_AGENTS = dict(
     fbrac="fbrac",
     iqn="iqn",
     ifql="ifql",
+    fql="fql",  # the authors' FQL agent (benchmarks.throughput uses it with --fql-jax authors)
     value_flows="value_flows",
     causal_value_flows="value_flows",  # no public reference: the Value Flows agent stands in
 )

@@ -36,7 +36,9 @@ used. FQL and CFQL run our JAX writing of
 their updates (``benchmarks/jax_fql.py``); the baselines run the authors' JAX agents
 (``benchmarks/jax_reference.py``) from a checkout of github.com/chongyi-zheng/value-flows given with
 ``--ref-agents`` (it stays outside this repository); Causal Value Flows, which has no public reference, runs
-against the Value Flows agent ("value_flows (ref)"). Without ``--algos``, ``--jax`` compares FQL and CFQL, and
+against the Value Flows agent ("value_flows (ref)"). ``--fql-jax authors`` times FQL against the authors' own
+FQL agent (``agents/fql.py`` of that checkout) instead of ``benchmarks/jax_fql.py``; CFQL, which has no public
+JAX code, always runs ``benchmarks/jax_fql.py``. Without ``--algos``, ``--jax`` compares FQL and CFQL, and
 every algorithm when ``--ref-agents`` is given.
 """
 
@@ -270,6 +272,9 @@ def main(argv: Optional[List[str]] = None) -> None:
     parser.add_argument("--jax-python", default=None, help="the Python that has jax, flax and optax (default: this one)")
     parser.add_argument("--ref-agents", default=None, metavar="DIR",
                         help="with --jax: a checkout of github.com/chongyi-zheng/value-flows (the baselines' JAX agents)")
+    parser.add_argument("--fql-jax", choices=["ours", "authors"], default="ours",
+                        help="with --jax: FQL's JAX side, benchmarks/jax_fql.py (ours) or the authors' agents/fql.py "
+                             "from --ref-agents (authors)")
     parser.add_argument("--rounds", type=int, default=2,
                         help="with --jax: rounds, each a fresh JAX process and fresh models timed in alternating windows")
     args = parser.parse_args(argv)
@@ -325,31 +330,41 @@ def main(argv: Optional[List[str]] = None) -> None:
         measure_evaluation(args.eval_envs, devices[0])
 
 
-def jax_side(algo: str) -> str:
+def _our_jax_update(algo: str, fql_jax: str = "ours") -> bool:
+    """Whether ``algo``'s JAX side is ``benchmarks/jax_fql.py`` (FQL unless ``fql_jax="authors"``; CFQL always)."""
+    return algo in JAX_ALGOS and not (algo == "fql" and fql_jax == "authors")
+
+
+def jax_side(algo: str, fql_jax: str = "ours") -> str:
     """Which JAX update ``--jax`` times for ``algo``: our JAX writing of it or the authors' agent."""
-    if algo in JAX_ALGOS:
+    if _our_jax_update(algo, fql_jax):
         return "ours in JAX (jax_fql.py)"
     agent = REFERENCE_AGENTS[algo]
     stand_in = f", {agent} (ref)" if agent != algo else ""
     return f"authors' agents/{agent}.py{stand_in}"
 
 
-def jax_script(algo: str, ref_agents: Optional[str] = None) -> List[str]:
+def jax_script(algo: str, ref_agents: Optional[str] = None, fql_jax: str = "ours") -> List[str]:
     """The module (and its arguments) that times ``algo`` in JAX: ``benchmarks.jax_fql`` for FQL and CFQL,
-    else ``benchmarks.jax_reference`` on the authors' agents in ``ref_agents`` (refused without it)."""
-    if algo in JAX_ALGOS:
+    else ``benchmarks.jax_reference`` on the authors' agents in ``ref_agents`` (refused without it); with
+    ``fql_jax="authors"`` FQL too runs the authors' agent."""
+    if _our_jax_update(algo, fql_jax):
         return ["-m", "benchmarks.jax_fql"]
     if algo not in REFERENCE_AGENTS:
         raise SystemExit(f"--jax has no JAX update for {algo}")
     if not ref_agents:
+        if algo == "fql":
+            raise SystemExit("--fql-jax authors times FQL against the authors' agents/fql.py: give --ref-agents DIR, "
+                             "a checkout of github.com/chongyi-zheng/value-flows")
         raise SystemExit(f"--jax times {algo} against the authors' JAX agent: give --ref-agents DIR, a checkout "
                          f"of github.com/chongyi-zheng/value-flows (or compare {', '.join(JAX_ALGOS)} only)")
     return ["-m", "benchmarks.jax_reference", "--agents-dir", str(ref_agents)]
 
 
-def jax_command(python: str, algo: str, net: str, threads: Optional[int], warmup: int, ref_agents: Optional[str] = None) -> List[str]:
+def jax_command(python: str, algo: str, net: str, threads: Optional[int], warmup: int, ref_agents: Optional[str] = None,
+                fql_jax: str = "ours") -> List[str]:
     """The command line of the JAX side of one (algorithm, network): its script with ``--serve``."""
-    command = [python, *jax_script(algo, ref_agents), "--serve", "--json", "--nets", net, "--algos", algo,
+    command = [python, *jax_script(algo, ref_agents, fql_jax), "--serve", "--json", "--nets", net, "--algos", algo,
                "--warmup", str(warmup)]
     if threads:
         command += ["--threads", str(threads)]
@@ -414,9 +429,10 @@ class JaxWorker:
 
 
 def start_jax_worker(python: str, algo: str, net: str, threads: Optional[int], warmup: int,
-                     ref_agents: Optional[str] = None) -> JaxWorker:
+                     ref_agents: Optional[str] = None, fql_jax: str = "ours") -> JaxWorker:
     """The JAX side of ``algo`` at ``net``, warmed up (``JaxWorker`` over ``jax_command``, run from the repo root)."""
-    return JaxWorker(jax_command(python, algo, net, threads, warmup, ref_agents), cwd=pathlib.Path(__file__).resolve().parent.parent)
+    return JaxWorker(jax_command(python, algo, net, threads, warmup, ref_agents, fql_jax),
+                     cwd=pathlib.Path(__file__).resolve().parent.parent)
 
 
 def _rate(updates_per_s: float) -> str:
@@ -450,8 +466,9 @@ def side_by_side(args: argparse.Namespace) -> None:
         algos = [a for a in ALGOS if a in JAX_ALGOS or (args.ref_agents and a in REFERENCE_AGENTS)]
     else:
         algos = list(dict.fromkeys(args.algos))
+    fql_jax = args.fql_jax
     for algo in algos:  # refuse before anything is timed
-        jax_script(algo, args.ref_agents)
+        jax_script(algo, args.ref_agents, fql_jax)
     python = args.jax_python or sys.executable
     device = th.device((args.device or ["cpu"])[0])
     print(f"torch {th.__version__}, threads {th.get_num_threads()}, cores {os.cpu_count()}, device {device}; "
@@ -467,7 +484,7 @@ def side_by_side(args: argparse.Namespace) -> None:
         for name in args.nets:
             arch = [int(name.split("x")[1])] * int(name.split("x")[0])
             for algo in algos:
-                with start_jax_worker(python, algo, name, args.threads, args.warmup, args.ref_agents) as worker:
+                with start_jax_worker(python, algo, name, args.threads, args.warmup, args.ref_agents, fql_jax) as worker:
                     firsts.setdefault((algo, name, "jax"), float(worker.ready["first_update_s"]))
                     runs: Dict[str, Callable[[int], float]] = {}
                     for mode in args.modes:
@@ -507,7 +524,7 @@ def side_by_side(args: argparse.Namespace) -> None:
     for name in args.nets:
         for algo in algos:
             jax_rates = results[(algo, name, "jax")]
-            row = f"| {algo} | {name} | {jax_side(algo)} | {' / '.join(_rate(v) for v in jax_rates)} |"
+            row = f"| {algo} | {name} | {jax_side(algo, fql_jax)} | {' / '.join(_rate(v) for v in jax_rates)} |"
             for mode in args.modes:
                 gemm = gemms[(algo, name, mode)]
                 tag = f" (compiled{', ' + gemm if gemm else ''})" if compiled[(algo, name, mode)] and mode.startswith("default") else ""
@@ -515,7 +532,7 @@ def side_by_side(args: argparse.Namespace) -> None:
                 row += (f" {' / '.join(_rate(v) for v in results[(algo, name, mode)])}{tag} | "
                         f"{statistics.median(pairs):.2f}x ({min(pairs):.2f}-{max(pairs):.2f}) |")
             print(row)
-    if any(a not in JAX_ALGOS for a in algos):
+    if any(not _our_jax_update(a, fql_jax) for a in algos):
         print("\nJAX side: 'ours in JAX' is benchmarks/jax_fql.py (our JAX writing of the FQL/CFQL update); "
               "'authors'' is the agent of the Value Flows code (benchmarks/jax_reference.py), its get_config() "
               "defaults with the row's hidden sizes; '(ref)' marks a stand-in (no public reference of that algorithm)")

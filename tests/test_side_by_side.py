@@ -44,8 +44,8 @@ class FakeWorker:
 def fake_workers(calls, log, rates=None):
     workers = []
 
-    def start(python, algo, net, threads, warmup, ref_agents=None):
-        calls.append((algo, net, ref_agents))
+    def start(python, algo, net, threads, warmup, ref_agents=None, fql_jax="ours"):
+        calls.append((algo, net, ref_agents) if fql_jax == "ours" else (algo, net, ref_agents, fql_jax))
         workers.append(FakeWorker(len(calls), log, rates))
         return workers[-1]
 
@@ -118,6 +118,24 @@ def test_fql_and_cfql_use_our_jax_update_and_baselines_the_authors_agents():
     # the script maps causal_value_flows to the reference Value Flows agent itself
     causal = throughput.jax_command("py", "causal_value_flows", "3x256", None, 5, ref_agents="/vf")
     assert causal[causal.index("--algos") + 1] == "causal_value_flows" and "--threads" not in causal
+
+
+def test_fql_can_run_against_the_authors_fql_agent(monkeypatch, capsys):
+    authors = throughput.jax_command("py", "fql", "3x256", 2, 5, ref_agents="/vf", fql_jax="authors")
+    assert authors[:5] == ["py", "-m", "benchmarks.jax_reference", "--agents-dir", "/vf"]
+    assert authors[authors.index("--algos") + 1] == "fql" and jax_reference.REFERENCE_AGENTS["fql"] == "fql"
+    # CFQL has no public JAX code: it keeps our JAX writing of its update
+    cfql = throughput.jax_command("py", "cfql", "3x256", 2, 5, ref_agents="/vf", fql_jax="authors")
+    assert cfql[:3] == ["py", "-m", "benchmarks.jax_fql"]
+    calls, log = [], []
+    monkeypatch.setattr(throughput, "start_jax_worker", fake_workers(calls, log)[0])
+    monkeypatch.setattr(throughput, "prepare", fake_prepare(log))
+    throughput.main(["--jax", "--ref-agents", "/vf", "--fql-jax", "authors", "--algos", "fql", "cfql", "--rounds", "1", *TINY])
+    assert calls == [("fql", "1x16", "/vf", "authors"), ("cfql", "1x16", "/vf", "authors")]
+    rows = {row[0]: row for row in table_rows(capsys.readouterr().out)}
+    assert rows["fql"][2] == "authors' agents/fql.py" and rows["cfql"][2] == "ours in JAX (jax_fql.py)"
+    with pytest.raises(SystemExit, match="--fql-jax authors.*--ref-agents DIR"):
+        throughput.main(["--jax", "--fql-jax", "authors", "--algos", "fql", "--nets", "1x16"])
 
 
 def test_every_registered_algorithm_has_a_jax_side():
