@@ -19,11 +19,12 @@ critic-only and full updates alternate (two compiled graphs, both compiled in th
 
 Our registry names map to the reference modules by ``REFERENCE_AGENTS``; ``causal_value_flows`` has no public
 reference and is timed against ``agents/value_flows.py`` ("value_flows (ref)"). ``fql`` is the authors' FQL
-agent of the same checkout (``agents/fql.py``), a second JAX side for FQL next to ``benchmarks/jax_fql.py``. Batches are random with the
-cube-single shapes (28-dim observations, 5-dim actions, batch 256, rewards in ``[-1, 0]``, masks, and the
-next actions ReBRAC's loss reads), placed on the device once, as ``benchmarks/jax_fql.py`` does; so this
-measures speed only. ``--json`` prints one line per (algorithm, network) with the keys of
-``benchmarks/jax_fql.py``'s JSON (``updates_per_s``, ``min``, ``max``, ``first_update_s``, ``jax``, ...).
+agent of the same checkout (``agents/fql.py``), a second JAX side for FQL next to ``benchmarks/jax_fql.py``.
+Batches are random with the cube-single shapes (28-dim observations, 5-dim actions, batch 256, rewards in
+``[-1, 0]``, masks, and the next actions ReBRAC's loss reads), placed on the device once, as
+``benchmarks/jax_fql.py`` does; so this measures speed only. ``--json`` prints one line per (algorithm,
+network) with the keys of ``benchmarks/jax_fql.py``'s JSON (``updates_per_s``, ``min``, ``max``,
+``first_update_s``, ``jax``, ...).
 ``--serve`` (one algorithm, one network) is the JAX side of ``benchmarks.throughput --jax``: it builds and
 warms up the agent, then times windows of updates when asked (``serve``), so that the two sides' windows
 alternate.
