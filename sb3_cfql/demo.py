@@ -34,13 +34,15 @@ def reach_distance(model, episodes: int, seed: int) -> float:
     import sb3_cfql
 
     env = sb3_cfql.make_env(TASK)
+    action_space = env.action_space  # (one object: the env may build a new space on each access)
+    action_space.seed(seed)  # the random policy's actions (model None) follow the seed too
     closest = []
     for ep in range(episodes):
         obs, _ = env.reset(seed=seed + ep)
         best = np.inf
         done = False
         while not done:
-            action = model.predict(obs)[0] if model is not None else env.action_space.sample()
+            action = model.predict(obs)[0] if model is not None else action_space.sample()
             obs, _, terminated, truncated, info = env.step(action)
             cube = np.asarray(info["privileged/block_0_pos"])
             best = min(best, float(np.linalg.norm(np.asarray(info["proprio/effector_pos"]) - cube)))

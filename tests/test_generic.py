@@ -35,6 +35,23 @@ def test_collect_rollouts_records_d4rl_layout(rollouts):
     np.testing.assert_array_equal(rollouts["next_observations"][:-1][within], rollouts["observations"][1:][within])
 
 
+class _FreshSpaceEnv(gym.Wrapper):
+    """An env whose ``action_space`` is a new object on every access, as OGBench's manipulation envs build it."""
+
+    @property
+    def action_space(self):
+        return gym.spaces.Box(-2.0, 2.0, (1,), np.float32)
+
+
+def test_collect_rollouts_seeds_the_random_actions_of_an_env_that_rebuilds_its_space():
+    env = _FreshSpaceEnv(gym.make("Pendulum-v1"))
+    assert env.action_space is not env.action_space
+    first, again, other = (collect_rollouts(env, 50, seed=s)["actions"] for s in (3, 3, 4))
+    env.close()
+    np.testing.assert_array_equal(first, again)
+    assert not np.array_equal(first, other)
+
+
 def test_d4rl_h5_with_next_observations_makes_every_row_valid(tmp_path, pendulum, rollouts):
     from sb3_cfql.data.buffer import OfflineReplayBuffer
 

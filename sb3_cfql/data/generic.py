@@ -267,12 +267,15 @@ def collect_rollouts(
     """
     if n_steps < 1:
         raise ValueError(f"n_steps must be >= 1, got {n_steps}")
-    env.action_space.seed(seed)
+    # One space object, seeded: some envs (OGBench's) build a new action space on every access, whose own
+    # generator a seed given to another instance would not reach.
+    action_space = env.action_space
+    action_space.seed(seed)
     obs, _ = env.reset(seed=seed)
     keys = ("observations", "actions", "rewards", "terminals", "timeouts", "next_observations")
     out: Dict[str, list] = {key: [] for key in keys}
     for _ in range(n_steps):
-        action = env.action_space.sample() if policy is None else np.asarray(policy(obs))
+        action = action_space.sample() if policy is None else np.asarray(policy(obs))
         next_obs, reward, terminated, truncated, _ = env.step(action)
         for key, value in zip(keys, (obs, action, reward, terminated, truncated, next_obs)):
             out[key].append(value)
