@@ -45,7 +45,7 @@ def predict_rate(model, n_envs: int, seconds: float, windows: int) -> float:
 
 
 def main(argv: Optional[List[str]] = None) -> None:
-    from sb3_cfql.common.cli import HelpFormatter, net_spec
+    from sb3_cfql.data.cli import HelpFormatter, net_spec
 
     parser = argparse.ArgumentParser(
         prog="python -m benchmarks.acting",
@@ -81,8 +81,8 @@ def main(argv: Optional[List[str]] = None) -> None:
 
 def cli(argv: Optional[Sequence[str]] = None) -> int:
     """``python -m benchmarks.acting``: :func:`main` with a user's errors as one ``error:`` line and exit status 2
-    (:func:`sb3_cfql.common.cli.run_cli`)."""
-    from sb3_cfql.common.cli import run_cli
+    (:func:`sb3_cfql.data.cli.run_cli`)."""
+    from sb3_cfql.data.cli import run_cli
 
     return run_cli(main, "python -m benchmarks.acting", argv)
 

@@ -79,7 +79,7 @@ def measure(policy: str, threads: int, calls: int, folder: str) -> List[Dict[str
 
 
 def main(argv: Optional[List[str]] = None) -> None:
-    from sb3_cfql.common.cli import HelpFormatter
+    from sb3_cfql.data.cli import HelpFormatter
 
     parser = argparse.ArgumentParser(
         prog="python -m benchmarks.export_latency",
@@ -113,8 +113,8 @@ def main(argv: Optional[List[str]] = None) -> None:
 
 def cli(argv: Optional[Sequence[str]] = None) -> int:
     """``python -m benchmarks.export_latency``: :func:`main` with a user's errors as one ``error:`` line and exit status 2
-    (:func:`sb3_cfql.common.cli.run_cli`)."""
-    from sb3_cfql.common.cli import run_cli
+    (:func:`sb3_cfql.data.cli.run_cli`)."""
+    from sb3_cfql.data.cli import run_cli
 
     return run_cli(main, "python -m benchmarks.export_latency", argv)
 

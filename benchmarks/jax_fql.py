@@ -217,7 +217,7 @@ def measure(
 
 
 def main(argv: Optional[List[str]] = None) -> None:
-    from sb3_cfql.common.cli import HelpFormatter, net_spec
+    from sb3_cfql.data.cli import HelpFormatter, net_spec
 
     parser = argparse.ArgumentParser(
         prog="python -m benchmarks.jax_fql",
@@ -285,8 +285,8 @@ def main(argv: Optional[List[str]] = None) -> None:
 
 def cli(argv: Optional[Sequence[str]] = None) -> int:
     """``python -m benchmarks.jax_fql``: :func:`main` with a user's errors as one ``error:`` line and exit status 2
-    (:func:`sb3_cfql.common.cli.run_cli`)."""
-    from sb3_cfql.common.cli import run_cli
+    (:func:`sb3_cfql.data.cli.run_cli`)."""
+    from sb3_cfql.data.cli import run_cli
 
     return run_cli(main, "python -m benchmarks.jax_fql", argv)
 

@@ -179,7 +179,7 @@ def serve(
 
 
 def main(argv: Optional[List[str]] = None) -> None:
-    from sb3_cfql.common.cli import HelpFormatter, net_spec
+    from sb3_cfql.data.cli import HelpFormatter, net_spec
 
     parser = argparse.ArgumentParser(
         prog="python -m benchmarks.jax_reference",
@@ -259,8 +259,8 @@ def main(argv: Optional[List[str]] = None) -> None:
 
 def cli(argv: Optional[Sequence[str]] = None) -> int:
     """``python -m benchmarks.jax_reference``: :func:`main` with a user's errors as one ``error:`` line and exit status 2
-    (:func:`sb3_cfql.common.cli.run_cli`)."""
-    from sb3_cfql.common.cli import run_cli
+    (:func:`sb3_cfql.data.cli.run_cli`)."""
+    from sb3_cfql.data.cli import run_cli
 
     return run_cli(main, "python -m benchmarks.jax_reference", argv)
 

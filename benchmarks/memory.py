@@ -250,7 +250,7 @@ def _online(args) -> int:
 
 
 def main(argv=None) -> int:
-    from sb3_cfql.common.cli import HelpFormatter
+    from sb3_cfql.data.cli import HelpFormatter
 
     parser = argparse.ArgumentParser(
         prog="python -m benchmarks.memory",
@@ -341,8 +341,8 @@ def main(argv=None) -> int:
 
 def cli(argv: Optional[Sequence[str]] = None) -> int:
     """``python -m benchmarks.memory``: :func:`main` with a user's errors as one ``error:`` line and exit status 2
-    (:func:`sb3_cfql.common.cli.run_cli`)."""
-    from sb3_cfql.common.cli import run_cli
+    (:func:`sb3_cfql.data.cli.run_cli`)."""
+    from sb3_cfql.data.cli import run_cli
 
     return run_cli(main, "python -m benchmarks.memory", argv)
 

@@ -55,7 +55,7 @@ def held_out_losses(model, val, batches: int = 8, batch_size: int = 256, seed: i
 
 
 def main(argv: Optional[List[str]] = None) -> None:
-    from sb3_cfql.common.cli import HelpFormatter, net_spec
+    from sb3_cfql.data.cli import HelpFormatter, net_spec
 
     parser = argparse.ArgumentParser(
         prog="python -m benchmarks.precision",
@@ -137,8 +137,8 @@ def main(argv: Optional[List[str]] = None) -> None:
 
 def cli(argv: Optional[Sequence[str]] = None) -> int:
     """``python -m benchmarks.precision``: :func:`main` with a user's errors as one ``error:`` line and exit status 2
-    (:func:`sb3_cfql.common.cli.run_cli`)."""
-    from sb3_cfql.common.cli import run_cli
+    (:func:`sb3_cfql.data.cli.run_cli`)."""
+    from sb3_cfql.data.cli import run_cli
 
     return run_cli(main, "python -m benchmarks.precision", argv)
 

@@ -363,7 +363,7 @@ def _interval_row(iv) -> List[str]:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> None:
-    from sb3_cfql.common.cli import HelpFormatter
+    from sb3_cfql.data.cli import HelpFormatter
 
     p = argparse.ArgumentParser(
         prog="python -m benchmarks.report",
@@ -415,8 +415,8 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
 
 def cli(argv: Optional[Sequence[str]] = None) -> int:
     """``python -m benchmarks.report``: :func:`main` with a user's errors as one ``error:`` line and exit status 2
-    (:func:`sb3_cfql.common.cli.run_cli`)."""
-    from sb3_cfql.common.cli import run_cli
+    (:func:`sb3_cfql.data.cli.run_cli`)."""
+    from sb3_cfql.data.cli import run_cli
 
     return run_cli(main, "python -m benchmarks.report", argv)
 

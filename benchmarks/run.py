@@ -350,7 +350,7 @@ networks on a tiny generated dataset, never compiled (a minute or so).
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from sb3_cfql.common.cli import HelpFormatter
+    from sb3_cfql.data.cli import HelpFormatter
 
     p = argparse.ArgumentParser(
         prog="python -m benchmarks.run", description=CLI_DESCRIPTION, formatter_class=HelpFormatter
@@ -424,9 +424,9 @@ def main(argv: Optional[Sequence[str]] = None) -> List[Dict[str, Any]]:
 
 def cli(argv: Optional[Sequence[str]] = None) -> int:
     """``python -m benchmarks.run``: :func:`main` with a user's errors as one ``error:`` line and exit status 2
-    (:func:`sb3_cfql.common.cli.run_cli`)."""
+    (:func:`sb3_cfql.data.cli.run_cli`)."""
     from benchmarks.common import HyperparamsError
-    from sb3_cfql.common.cli import run_cli
+    from sb3_cfql.data.cli import run_cli
 
     return run_cli(main, "python -m benchmarks.run", argv, errors=(HyperparamsError, RunConflictError))
 

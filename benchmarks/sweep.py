@@ -139,7 +139,7 @@ Rerunning the same command skips the runs that finished.
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from sb3_cfql.common.cli import HelpFormatter
+    from sb3_cfql.data.cli import HelpFormatter
 
     p = argparse.ArgumentParser(
         prog="python -m benchmarks.sweep", description=CLI_DESCRIPTION, formatter_class=HelpFormatter
@@ -303,8 +303,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
 def cli(argv: Optional[Sequence[str]] = None) -> int:
     """``python -m benchmarks.sweep``: :func:`main` with a user's errors as one ``error:`` line and exit status 2
-    (:func:`sb3_cfql.common.cli.run_cli`)."""
-    from sb3_cfql.common.cli import run_cli
+    (:func:`sb3_cfql.data.cli.run_cli`)."""
+    from sb3_cfql.data.cli import run_cli
 
     return run_cli(main, "python -m benchmarks.sweep", argv, errors=(HyperparamsError, RunConflictError))
 

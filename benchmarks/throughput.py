@@ -253,7 +253,7 @@ def mode_kwargs(mode: str) -> Dict[str, object]:
 
 
 def main(argv: Optional[List[str]] = None) -> None:
-    from sb3_cfql.common.cli import HelpFormatter, net_spec
+    from sb3_cfql.data.cli import HelpFormatter, net_spec
 
     parser = argparse.ArgumentParser(
         prog="python -m benchmarks.throughput",
@@ -653,8 +653,8 @@ def measure_evaluation(n_envs_list: List[int], device: str, episodes: int = 20) 
 
 def cli(argv: Optional[Sequence[str]] = None) -> int:
     """``python -m benchmarks.throughput``: :func:`main` with a user's errors as one ``error:`` line and exit status 2
-    (:func:`sb3_cfql.common.cli.run_cli`)."""
-    from sb3_cfql.common.cli import run_cli
+    (:func:`sb3_cfql.data.cli.run_cli`)."""
+    from sb3_cfql.data.cli import run_cli
 
     return run_cli(main, "python -m benchmarks.throughput", argv)
 

@@ -16,8 +16,7 @@ from sb3_cfql.rebrac.rebrac import ReBRAC
 from sb3_cfql.registry import ALGOS, get_algo
 from sb3_cfql.value_flows.causal_value_flows import CausalValueFlows
 from sb3_cfql.value_flows.value_flows import ValueFlows
-
-__version__ = "0.2.0"
+from sb3_cfql.version import __version__
 
 __all__ = [
     "CFQL",

@@ -53,7 +53,7 @@ def reach_distance(model, episodes: int, seed: int) -> float:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> Dict[str, Dict[str, float]]:
-    from sb3_cfql.common.cli import HelpFormatter
+    from sb3_cfql.data.cli import HelpFormatter
 
     parser = argparse.ArgumentParser(
         prog="python -m sb3_cfql.demo",
@@ -141,6 +141,6 @@ def main(argv: Optional[Sequence[str]] = None) -> Dict[str, Dict[str, float]]:
 if __name__ == "__main__":
     import sys
 
-    from sb3_cfql.common.cli import run_cli
+    from sb3_cfql.data.cli import run_cli
 
     sys.exit(run_cli(main, "python -m sb3_cfql.demo"))

@@ -1,7 +1,8 @@
 """The one registry of the package's algorithms: ``ALGOS`` maps a lower-case name to its class.
 
 Everything that lists algorithms (the benchmark runner, sweep, report, throughput benchmark and the
-rl-zoo3 hook) reads this dict; an algorithm added here appears in all of them.
+rl-zoo3 hook) reads this dict; an algorithm added here appears in all of them, and in the checks of
+``common/`` (:mod:`sb3_cfql.common.catalogue`).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from typing import Dict, Type
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from sb3_cfql.cfql.cfql import CFQL, FQL
+from sb3_cfql.common.catalogue import declare_algorithms
 from sb3_cfql.fbrac.fbrac import FBRAC
 from sb3_cfql.ifql.ifql import IFQL
 from sb3_cfql.iql.iql import IQL
@@ -32,6 +34,7 @@ ALGOS: Dict[str, Type[OffPolicyAlgorithm]] = {
     "value_flows": ValueFlows,
     "causal_value_flows": CausalValueFlows,
 }
+declare_algorithms(ALGOS.values())  # for the checks of common/, which cannot import the algorithms
 
 
 def get_algo(name: str) -> Type[OffPolicyAlgorithm]:

@@ -306,7 +306,7 @@ def test_a_broken_configuration_is_one_error_line_and_status_2(name, argv, says,
 
 
 def test_a_missing_package_names_its_extra(capsys):
-    from sb3_cfql.common.cli import run_cli
+    from sb3_cfql.data.cli import run_cli
 
     def needs_ray(argv):
         raise ModuleNotFoundError("No module named 'ray'", name="ray")

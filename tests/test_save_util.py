@@ -19,14 +19,12 @@ from sb3_cfql.common.save_util import (
     SavedFileError,
     add_manifest,
     atomic_model_zip,
-    atomic_write,
-    file_kind,
     load_replay_buffer_file,
     read_manifest,
     save_replay_buffer_file,
-    stale_temp_files,
     verify_model_zip,
 )
+from sb3_cfql.data.files import atomic_write, file_kind, stale_temp_files
 
 pytestmark = pytest.mark.usefixtures("one_thread")  # see tests/conftest.py
 
@@ -137,7 +135,7 @@ def test_files_of_another_kind(tmp_path):
 
 _CRASH = """
 import os, sys
-from sb3_cfql.common.save_util import atomic_write
+from sb3_cfql.data.files import atomic_write
 with atomic_write(sys.argv[1]) as tmp:
     with open(tmp, "wb") as f:
         f.write(b"half a file")

@@ -15,8 +15,11 @@ import numbers
 import os
 from typing import Any, Callable, Dict, Iterable, Mapping, Optional, Tuple, Union
 
+from sb3_cfql.common.catalogue import package_algorithms
+from sb3_cfql.data.errors import UserInputError
 
-class HyperparameterError(ValueError):
+
+class HyperparameterError(UserInputError):
     """An algorithm's argument is outside its valid range (a ``ValueError``)."""
 
 
@@ -408,14 +411,8 @@ def check_policy_class(owner: type, policy: Any) -> None:
     name = f"{policy.__module__}.{policy.__qualname__}"
     if not issubclass(policy, family):
         raise HyperparameterError(f"{algo}: policy={name} is not a policy of {algo}{hint}")
-    for other in _registered_algorithms():
+    for other in package_algorithms():
         other_family = policy_family(other)
         more_specific = other_family is not None and other_family is not family and issubclass(other_family, family)
         if more_specific and other_family is not None and issubclass(policy, other_family):
             raise HyperparameterError(f"{algo}: policy={name} is {other.__name__}'s policy, not {algo}'s{hint}")
-
-
-def _registered_algorithms() -> Tuple[type, ...]:
-    from sb3_cfql.registry import ALGOS  # here: the registry imports every algorithm, which import this module
-
-    return tuple(ALGOS.values())

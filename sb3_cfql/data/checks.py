@@ -9,7 +9,7 @@ naming the file, the key, the value and what was expected:
   CRC of every member is checked), :func:`open_h5`, :func:`verify_h5_checksums` (the sha256 that
   :func:`write_h5` records for each array), :func:`val_path` (``NAME-val.EXT``);
 - writes: :func:`write_h5` and :func:`write_npz` write through a temporary file and rename it
-  (``sb3_cfql.common.save_util.atomic_write``), so a crash leaves no partial file and the next
+  (``sb3_cfql.data.files.atomic_write``), so a crash leaves no partial file and the next
   save removes the crashed one's temporary file;
 - arrays: :func:`check_finite` (NaN/inf, chunk by chunk so lazy arrays are never read whole);
 - actions: :func:`policy_actions` maps the data's actions from the env's Box bounds to [-1, 1] and clips
@@ -29,8 +29,8 @@ from typing import Any, Dict, Iterable, Mapping, Optional, Tuple, Union, cast
 import numpy as np
 from gymnasium import spaces
 
-from sb3_cfql.common.save_util import atomic_write, describe_kind, file_kind
 from sb3_cfql.data.dataset import DatasetError
+from sb3_cfql.data.files import atomic_write, describe_kind, file_kind
 
 PathLike = Union[str, os.PathLike]
 
@@ -49,7 +49,7 @@ COMPRESSIONS = (None, "gzip", "lzf")
 FORMAT_ATTR = "sb3_cfql_format"
 #: Dataset attribute holding the sha256 of an array's C-ordered bytes.
 CHECKSUM_ATTR = "sha256"
-#: The container kind (see ``sb3_cfql.common.save_util.file_kind``) each dataset suffix stands for.
+#: The container kind (see ``sb3_cfql.data.files.file_kind``) each dataset suffix stands for.
 SUFFIX_KINDS = {".npz": "zip", ".h5": "hdf5", ".hdf5": "hdf5"}
 _SUFFIX_WHAT = {"zip": "an .npz (zip) archive", "hdf5": "an HDF5 file"}
 

@@ -18,11 +18,13 @@ from typing import Any, Dict, Optional, Union
 
 import numpy as np
 
+from sb3_cfql.data.errors import UserInputError
+
 ArrayLike = Any  # np.ndarray or an array-like with ``__getitem__(index_array)`` (e.g. lazy HDF5 frames)
 Observations = Union[ArrayLike, Dict[str, ArrayLike]]
 
 
-class DatasetError(ValueError):
+class DatasetError(UserInputError):
     """A dataset file or array is missing, malformed or does not match the environment.
 
     The message names the file, the key and what was expected.

@@ -615,7 +615,7 @@ def _cost(episodes: int, episode_length: int) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line of :func:`main`."""
-    from sb3_cfql.common.cli import HelpFormatter
+    from sb3_cfql.data.cli import HelpFormatter
 
     parser = argparse.ArgumentParser(
         prog="sb3-cfql-generate",
@@ -699,7 +699,7 @@ def output_folder(out: Optional[str], episodes: int, episode_length: int, offici
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Command line entry point (``sb3-cfql-generate``): returns the exit status (2 after one ``error:`` line for
     a configuration the generator refuses)."""
-    from sb3_cfql.common.cli import run_cli
+    from sb3_cfql.data.cli import run_cli
 
     return run_cli(_main, "sb3-cfql-generate", argv, errors=(ValueError,))
 

@@ -28,7 +28,6 @@ try:  # h5py is a hard dependency of the package; the import is guarded for a cl
 except ImportError as exc:  # pragma: no cover - exercised only without h5py
     raise ImportError("sb3_cfql.data.hdf5 needs h5py: `pip install h5py`") from exc
 
-from sb3_cfql.common.save_util import atomic_write
 from sb3_cfql.data.checks import (  # noqa: F401  (chunking names: re-exported)
     CHECKSUM_ATTR,
     COMPRESSIONS,
@@ -45,8 +44,9 @@ from sb3_cfql.data.checks import (  # noqa: F401  (chunking names: re-exported)
     write_h5,
 )
 from sb3_cfql.data.dataset import DatasetError, OfflineDataset
+from sb3_cfql.data.files import atomic_write
 from sb3_cfql.data.generic import load_offline_dataset
-from sb3_cfql.data.ogbench_data import _dataset_name_from_file, ogbench_dataset_from_arrays
+from sb3_cfql.data.ogbench_data import dataset_name_from_file, ogbench_dataset_from_arrays
 
 PathLike = Union[str, os.PathLike]
 
@@ -481,9 +481,9 @@ def load_h5_dataset(
         )
     name = env_name
     if name is None:
-        name = _dataset_name_from_file(path)
+        name = dataset_name_from_file(path)
     if name is None and "source_name" in attrs:
-        name = _dataset_name_from_file(Path(str(attrs["source_name"])))
+        name = dataset_name_from_file(Path(str(attrs["source_name"])))
     return ogbench_dataset_from_arrays(
         arrays, name, str(path), env=env, success_timing=success_timing, keep_info=keep_info, action_space=action_space
     )
@@ -495,7 +495,7 @@ def load_h5_dataset(
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Command line entry point (``python -m sb3_cfql.data.hdf5 convert ...``)."""
-    from sb3_cfql.common.cli import HelpFormatter
+    from sb3_cfql.data.cli import HelpFormatter
 
     parser = argparse.ArgumentParser(
         prog="python -m sb3_cfql.data.hdf5", description=__doc__.split("\n\n")[0], formatter_class=HelpFormatter
@@ -527,6 +527,6 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
 
 if __name__ == "__main__":
-    from sb3_cfql.common.cli import run_cli
+    from sb3_cfql.data.cli import run_cli
 
     raise SystemExit(run_cli(main, "python -m sb3_cfql.data.hdf5"))

@@ -13,7 +13,7 @@ transition ``(s_t, a_t, s_{t+1})`` is the *success timing*:
   This is what ogbench 1.1 did, what the FQL and CFQL papers used, and the environments' own default.
 - ``"pre"``: the value of row ``t`` (computed on ``s_t``), as ogbench >= 1.2's regular loader does.
 
-Use the same timing for the data and the evaluation environment (see :func:`sb3_cfql.envs.make_ogbench_env`).
+Use the same timing for the data and the evaluation environment (see :func:`sb3_cfql.common.env_util.make_ogbench_env`).
 
 A dataset named but missing from the dataset folder is downloaded there with OGBench's own
 ``ogbench.download_datasets`` (train and ``-val`` files, with its progress bar), as
@@ -114,7 +114,8 @@ def parse_dataset_name(name: str) -> Tuple[str, str, Optional[int], bool]:
     return env_name, name, None, is_visual
 
 
-def _is_registered_env(name: str) -> bool:
+def is_registered_env(name: str) -> bool:
+    """Whether ``name`` is a registered Gymnasium id (OGBench's ids included: importing ogbench registers them)."""
     import gymnasium
     import ogbench  # noqa: F401  (registers the OGBench environments)
 
@@ -133,7 +134,7 @@ def is_ogbench_env(name: str) -> bool:
     """Whether ``name`` is the id of an environment registered by OGBench."""
     import gymnasium
 
-    if not _is_registered_env(name):
+    if not is_registered_env(name):
         return False
     entry_point = gymnasium.registry[name].entry_point
     return isinstance(entry_point, str) and entry_point.split(".")[0] == "ogbench"
@@ -143,7 +144,7 @@ def ogbench_env_ids() -> Tuple[str, ...]:
     """The ids of every environment OGBench registers (goal-conditioned and single-task)."""
     import gymnasium
 
-    _is_registered_env("")  # imports ogbench, which registers them
+    is_registered_env("")  # imports ogbench, which registers them
     return tuple(name for name in gymnasium.registry if is_ogbench_env(name))
 
 
@@ -160,7 +161,7 @@ def _dataset_type(name: str) -> Optional[str]:
     return splits[-2] if len(splits) >= 3 else None
 
 
-def _dataset_name_of(env_id: str, dataset_type: str) -> str:
+def dataset_name_of(env_id: str, dataset_type: str) -> str:
     """The dataset name of an env id for a dataset type (``cube-single-singletask-task1-v0``, ``play`` ->
     ``cube-single-play-singletask-task1-v0``; ``cube-single-v0`` -> ``cube-single-play-v0``)."""
     splits = env_id.split("-")
@@ -187,9 +188,9 @@ def _suggestions(name: str, dataset_names: bool) -> str:
         except ValueError:
             env_name = dataset_type = None
         if env_name is not None and dataset_type in DATASET_TYPES:
-            close = tuple(_dataset_name_of(env_id, dataset_type) for env_id in closest_names(env_name, ids))
+            close = tuple(dataset_name_of(env_id, dataset_type) for env_id in closest_names(env_name, ids))
         else:
-            close = closest_names(name, [_dataset_name_of(env_id, "play") for env_id in ids if "singletask" in env_id])
+            close = closest_names(name, [dataset_name_of(env_id, "play") for env_id in ids if "singletask" in env_id])
         what, example = "dataset names", "'cube-single-play-singletask-task1-v0'"
     else:
         import gymnasium
@@ -210,13 +211,13 @@ def ogbench_env_id(name: str) -> str:
     """
     if not isinstance(name, str) or not name:
         raise UnknownEnvError(f"expected an OGBench env id such as 'cube-single-singletask-task1-v0', got {name!r}")
-    if _is_registered_env(name):
+    if is_registered_env(name):
         return name
     try:
         env_name: Optional[str] = parse_dataset_name(name)[0]
     except ValueError:
         env_name = None
-    if env_name is None or not _is_registered_env(env_name):
+    if env_name is None or not is_registered_env(env_name):
         raise UnknownEnvError(
             f"{name!r} is not registered (by gymnasium or ogbench): it is neither an env id nor the dataset name of a "
             "registered env"
@@ -236,10 +237,10 @@ def dataset_env_id(name: str) -> str:
         raise DatasetError(
             f"expected an OGBench dataset name such as 'cube-single-play-singletask-task1-v0', got {name!r}"
         )
-    if _is_registered_env(name):
+    if is_registered_env(name):
         return name
     env_name = parse_dataset_name(name)[0]  # DatasetError for a malformed name
-    if not _is_registered_env(env_name):
+    if not is_registered_env(env_name):
         raise DatasetError(
             f"OGBench dataset {name!r}: no registered OGBench environment {env_name!r} has this dataset"
             + _suggestions(name, dataset_names=True)
@@ -259,7 +260,7 @@ def make_single_task_env(name: str, **env_kwargs: Any):
     import ogbench
 
     dataset_env_id(name)
-    if _is_registered_env(name):
+    if is_registered_env(name):
         return gymnasium.make(name, **env_kwargs)
     return ogbench.make_env_and_datasets(name, env_only=True, **env_kwargs)
 
@@ -553,7 +554,7 @@ def _looks_like_path(name_or_path: Union[str, Path]) -> bool:
     return isinstance(name_or_path, Path) or text.endswith(".npz") or os.sep in text
 
 
-def _dataset_name_from_file(path: Path) -> Optional[str]:
+def dataset_name_from_file(path: Path) -> Optional[str]:
     """``cube-single-play-v0.npz`` -> ``cube-single-play-singletask-v0`` (default task), if it parses."""
     stem = path.name[: -len(".npz")] if path.name.endswith(".npz") else path.stem
     if stem.endswith("-val"):
@@ -567,7 +568,7 @@ def _dataset_name_from_file(path: Path) -> Optional[str]:
     splits = stem.split("-")
     candidate = "-".join(splits[:-1] + ["singletask", splits[-1]])
     try:
-        return candidate if _is_registered_env(parse_dataset_name(candidate)[0]) else None
+        return candidate if is_registered_env(parse_dataset_name(candidate)[0]) else None
     except ValueError:
         return None
 
@@ -620,7 +621,7 @@ def load_ogbench_dataset(
     if _looks_like_path(name_or_path):
         path = Path(os.path.expanduser(str(name_or_path)))
         if env_name is None:
-            env_name = _dataset_name_from_file(path)
+            env_name = dataset_name_from_file(path)
         if not path.is_file():
             raise DatasetError(
                 f"{path}: file not found. Pass an OGBench dataset name instead of a path to download it into the "

@@ -40,10 +40,10 @@ from sb3_cfql.data.formats import LoadOptions, format_for, load_file
 from sb3_cfql.data.generic import load_offline_dataset
 from sb3_cfql.data.ogbench_data import (
     DATASET_TYPES,
-    _dataset_name_from_file,
-    _dataset_name_of,
     dataset_env_id,
     dataset_folder,
+    dataset_name_from_file,
+    dataset_name_of,
     load_ogbench,
     parse_dataset_name,
 )
@@ -147,10 +147,10 @@ def _check_file_fit(
     headers = npz_headers(path) if is_zip else h5_headers(path)
     check_headers_fit(headers, str(path), layout, observation_space, action_space, frame_stack)
     if layout == "ogbench":  # rewards are relabelled for a task: the env's, or the one the file's name gives
-        name = task_name or _dataset_name_from_file(path)
+        name = task_name or dataset_name_from_file(path)
         if name is None and not is_zip:
             source_name = h5_keys_and_attrs(path)[1].get("source_name")
-            name = _dataset_name_from_file(Path(str(source_name))) if source_name else None
+            name = dataset_name_from_file(Path(str(source_name))) if source_name else None
         if name is None or "singletask" not in dataset_env_id(name).split("-"):
             raise DatasetError(
                 f"{path}: {name!r} is not a single-task name and the file has no 'rewards'; give a single-task "
@@ -222,7 +222,7 @@ def check_fit(
             )
         raise DatasetError(
             f"{name!r} is an env id, not a dataset name; name a single-task OGBench dataset such as "
-            f"{_dataset_name_of(name, 'play').rsplit('-', 1)[0] + '-singletask-task1-' + name.rsplit('-', 1)[-1]!r}"
+            f"{dataset_name_of(name, 'play').rsplit('-', 1)[0] + '-singletask-task1-' + name.rsplit('-', 1)[-1]!r}"
         )
     if "singletask" not in env_id.split("-"):
         raise DatasetError(

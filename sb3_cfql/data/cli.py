@@ -18,6 +18,8 @@ import os
 import sys
 from typing import Any, Callable, Optional, Sequence, Tuple, Type
 
+from sb3_cfql.data.errors import UserInputError
+
 #: top-level module -> the extra of ``pyproject.toml`` that installs it (``pip install -e '.[EXTRA]'``)
 EXTRAS = {
     "ray": "bench",
@@ -99,12 +101,9 @@ def one_line(message: Any) -> str:
 
 
 def user_errors() -> Tuple[Type[BaseException], ...]:
-    """The package's exceptions that report a user's input (a value, a dataset, a saved file)."""
-    from sb3_cfql.common.save_util import SavedFileError
-    from sb3_cfql.common.validation import HyperparameterError
-    from sb3_cfql.data.dataset import DatasetError
-
-    return (HyperparameterError, DatasetError, SavedFileError, FileNotFoundError, NotADirectoryError, IsADirectoryError)
+    """The exceptions that report a user's input: the package's :class:`~sb3_cfql.data.errors.UserInputError`
+    (a value, a dataset, a saved file) and a missing or misplaced path."""
+    return (UserInputError, FileNotFoundError, NotADirectoryError, IsADirectoryError)
 
 
 def run_cli(
