@@ -24,7 +24,7 @@ named in the hyperparameters, so rl-zoo's loop, callbacks, checkpoints and savin
 evaluation, however, is SB3's ``EvalCallback`` with ``deterministic=True`` (rl-zoo fixes it for non-Atari
 envs): the one-step policy acts with zero noise, where the papers sample the noise (as
 :mod:`benchmarks.run` does; ``enjoy`` / ``record_video`` take ``--stochastic``); and its success rate exists
-only because the hyperparameters wrap the env with :class:`sb3_cfql.envs.IsSuccessWrapper`. Pixel tasks are
+only because the hyperparameters wrap the env with :class:`sb3_cfql.common.env_util.IsSuccessWrapper`. Pixel tasks are
 not in the zoo files: rl-zoo consumes the ``frame_stack`` key itself (a ``VecFrameStack``, not the stacking
 of the offline buffer). Confounders, generated datasets, the paper's tables and Ray sweeps are in
 :mod:`benchmarks.run` / :mod:`benchmarks.sweep`, which do not depend on rl-zoo3.
@@ -154,8 +154,8 @@ def main(argv: Optional[List[str]] = None) -> None:
 
 def cli(argv: Optional[Sequence[str]] = None) -> int:
     """``python -m benchmarks.zoo``: :func:`main` with a user's errors as one ``error:`` line and exit status 2
-    (:func:`sb3_cfql.common.cli.run_cli`)."""
-    from sb3_cfql.common.cli import run_cli
+    (:func:`sb3_cfql.data.cli.run_cli`)."""
+    from sb3_cfql.data.cli import run_cli
 
     return run_cli(main, "python -m benchmarks.zoo", argv, errors=(ImportError,))
 

@@ -458,4 +458,4 @@ def test_zoo_yaml_matches_the_benchmark_yaml_for_the_25_state_tasks(algo):
         got = {k: v for k, v in entry.items() if k not in ("dataset", "env_wrapper")}
         assert got == want, env
         assert entry["dataset"] == env.replace("-singletask", f"-{bench[env].get('dataset_type', 'play')}-singletask")
-        assert entry["env_wrapper"] == "sb3_cfql.envs.IsSuccessWrapper"
+        assert entry["env_wrapper"] == "sb3_cfql.common.env_util.IsSuccessWrapper"

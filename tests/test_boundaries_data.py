@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import sb3_cfql
-from sb3_cfql.common.env_util import make_vec_env
+from sb3_cfql.common.env_util import IsSuccessWrapper, make_ogbench_env, make_vec_env
 from sb3_cfql.common.policies import NonFiniteObservationError
 from sb3_cfql.common.validation import HyperparameterError
 from sb3_cfql.data import resolve
@@ -24,7 +24,6 @@ from sb3_cfql.data.confounders import StateConfounder
 from sb3_cfql.data.dataset import DatasetError, OfflineDataset
 from sb3_cfql.data.ogbench_data import UnknownEnvError, load_ogbench, load_ogbench_dataset
 from sb3_cfql.data.resolve import load_any
-from sb3_cfql.envs import IsSuccessWrapper, make_ogbench_env
 from tests.helpers import make_ogbench_npz
 
 pytestmark = pytest.mark.usefixtures("one_thread")  # see tests/conftest.py

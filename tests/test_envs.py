@@ -7,7 +7,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from sb3_cfql.envs import IsSuccessWrapper, make_ogbench_env  # noqa: E402
+from sb3_cfql.common.env_util import IsSuccessWrapper, make_ogbench_env  # noqa: E402
 
 
 def test_cube_single_episode_lasts_200_steps_with_is_success():

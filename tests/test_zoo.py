@@ -127,7 +127,7 @@ def test_every_registered_algorithm_trains_enjoys_records_and_pushes_through_rl_
                     policy_kwargs="dict(net_arch=[16, 16])",
                     batch_size=8,
                     dataset="cube-single-play-singletask-task1-v0",
-                    env_wrapper="sb3_cfql.envs.IsSuccessWrapper",
+                    env_wrapper="sb3_cfql.common.env_util.IsSuccessWrapper",
                 )
             }
         )

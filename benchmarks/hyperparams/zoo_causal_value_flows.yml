@@ -23,7 +23,7 @@ cube-single-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -43,7 +43,7 @@ cube-single-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -63,7 +63,7 @@ cube-single-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -83,7 +83,7 @@ cube-single-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -103,7 +103,7 @@ cube-single-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -123,7 +123,7 @@ cube-double-singletask-task1-v0:
   gamma: 0.995
   batch_size: 256
   dataset: cube-double-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -143,7 +143,7 @@ cube-double-singletask-task2-v0:
   gamma: 0.995
   batch_size: 256
   dataset: cube-double-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -163,7 +163,7 @@ cube-double-singletask-task3-v0:
   gamma: 0.995
   batch_size: 256
   dataset: cube-double-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -183,7 +183,7 @@ cube-double-singletask-task4-v0:
   gamma: 0.995
   batch_size: 256
   dataset: cube-double-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -203,7 +203,7 @@ cube-double-singletask-task5-v0:
   gamma: 0.995
   batch_size: 256
   dataset: cube-double-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -223,7 +223,7 @@ scene-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -243,7 +243,7 @@ scene-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -263,7 +263,7 @@ scene-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -283,7 +283,7 @@ scene-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -303,7 +303,7 @@ scene-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -323,7 +323,7 @@ puzzle-3x3-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -343,7 +343,7 @@ puzzle-3x3-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -363,7 +363,7 @@ puzzle-3x3-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -383,7 +383,7 @@ puzzle-3x3-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -403,7 +403,7 @@ puzzle-3x3-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -423,7 +423,7 @@ puzzle-4x4-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -443,7 +443,7 @@ puzzle-4x4-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -463,7 +463,7 @@ puzzle-4x4-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -483,7 +483,7 @@ puzzle-4x4-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -503,4 +503,4 @@ puzzle-4x4-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper

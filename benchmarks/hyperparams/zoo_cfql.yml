@@ -15,7 +15,7 @@ cube-single-singletask-task1-v0:
   batch_size: 256
   gamma: 0.99
   dataset: cube-single-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -27,7 +27,7 @@ cube-single-singletask-task2-v0:
   batch_size: 256
   gamma: 0.99
   dataset: cube-single-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -39,7 +39,7 @@ cube-single-singletask-task3-v0:
   batch_size: 256
   gamma: 0.99
   dataset: cube-single-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -51,7 +51,7 @@ cube-single-singletask-task4-v0:
   batch_size: 256
   gamma: 0.99
   dataset: cube-single-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -63,7 +63,7 @@ cube-single-singletask-task5-v0:
   batch_size: 256
   gamma: 0.99
   dataset: cube-single-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -75,7 +75,7 @@ cube-double-singletask-task1-v0:
   batch_size: 256
   gamma: 0.99
   dataset: cube-double-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -87,7 +87,7 @@ cube-double-singletask-task2-v0:
   batch_size: 256
   gamma: 0.99
   dataset: cube-double-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -99,7 +99,7 @@ cube-double-singletask-task3-v0:
   batch_size: 256
   gamma: 0.99
   dataset: cube-double-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -111,7 +111,7 @@ cube-double-singletask-task4-v0:
   batch_size: 256
   gamma: 0.99
   dataset: cube-double-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -123,7 +123,7 @@ cube-double-singletask-task5-v0:
   batch_size: 256
   gamma: 0.99
   dataset: cube-double-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -135,7 +135,7 @@ scene-singletask-task1-v0:
   batch_size: 256
   gamma: 0.99
   dataset: scene-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -147,7 +147,7 @@ scene-singletask-task2-v0:
   batch_size: 256
   gamma: 0.99
   dataset: scene-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -159,7 +159,7 @@ scene-singletask-task3-v0:
   batch_size: 256
   gamma: 0.99
   dataset: scene-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -171,7 +171,7 @@ scene-singletask-task4-v0:
   batch_size: 256
   gamma: 0.99
   dataset: scene-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -183,7 +183,7 @@ scene-singletask-task5-v0:
   batch_size: 256
   gamma: 0.99
   dataset: scene-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -195,7 +195,7 @@ puzzle-3x3-singletask-task1-v0:
   batch_size: 256
   gamma: 0.99
   dataset: puzzle-3x3-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -207,7 +207,7 @@ puzzle-3x3-singletask-task2-v0:
   batch_size: 256
   gamma: 0.99
   dataset: puzzle-3x3-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -219,7 +219,7 @@ puzzle-3x3-singletask-task3-v0:
   batch_size: 256
   gamma: 0.99
   dataset: puzzle-3x3-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -231,7 +231,7 @@ puzzle-3x3-singletask-task4-v0:
   batch_size: 256
   gamma: 0.99
   dataset: puzzle-3x3-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -243,7 +243,7 @@ puzzle-3x3-singletask-task5-v0:
   batch_size: 256
   gamma: 0.99
   dataset: puzzle-3x3-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -255,7 +255,7 @@ puzzle-4x4-singletask-task1-v0:
   batch_size: 256
   gamma: 0.99
   dataset: puzzle-4x4-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -267,7 +267,7 @@ puzzle-4x4-singletask-task2-v0:
   batch_size: 256
   gamma: 0.99
   dataset: puzzle-4x4-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -279,7 +279,7 @@ puzzle-4x4-singletask-task3-v0:
   batch_size: 256
   gamma: 0.99
   dataset: puzzle-4x4-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -291,7 +291,7 @@ puzzle-4x4-singletask-task4-v0:
   batch_size: 256
   gamma: 0.99
   dataset: puzzle-4x4-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -303,4 +303,4 @@ puzzle-4x4-singletask-task5-v0:
   batch_size: 256
   gamma: 0.99
   dataset: puzzle-4x4-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper

@@ -17,7 +17,7 @@ cube-single-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -31,7 +31,7 @@ cube-single-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -45,7 +45,7 @@ cube-single-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -59,7 +59,7 @@ cube-single-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -73,7 +73,7 @@ cube-single-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -87,7 +87,7 @@ cube-double-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-double-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -101,7 +101,7 @@ cube-double-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-double-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -115,7 +115,7 @@ cube-double-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-double-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -129,7 +129,7 @@ cube-double-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-double-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -143,7 +143,7 @@ cube-double-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-double-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -157,7 +157,7 @@ scene-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -171,7 +171,7 @@ scene-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -185,7 +185,7 @@ scene-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -199,7 +199,7 @@ scene-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -213,7 +213,7 @@ scene-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -227,7 +227,7 @@ puzzle-3x3-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -241,7 +241,7 @@ puzzle-3x3-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -255,7 +255,7 @@ puzzle-3x3-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -269,7 +269,7 @@ puzzle-3x3-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -283,7 +283,7 @@ puzzle-3x3-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -297,7 +297,7 @@ puzzle-4x4-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -311,7 +311,7 @@ puzzle-4x4-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -325,7 +325,7 @@ puzzle-4x4-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -339,7 +339,7 @@ puzzle-4x4-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -353,4 +353,4 @@ puzzle-4x4-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper

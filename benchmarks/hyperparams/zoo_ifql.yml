@@ -17,7 +17,7 @@ cube-single-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -30,7 +30,7 @@ cube-single-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -43,7 +43,7 @@ cube-single-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -56,7 +56,7 @@ cube-single-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -69,7 +69,7 @@ cube-single-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -82,7 +82,7 @@ cube-double-singletask-task1-v0:
   gamma: 0.995
   batch_size: 256
   dataset: cube-double-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -95,7 +95,7 @@ cube-double-singletask-task2-v0:
   gamma: 0.995
   batch_size: 256
   dataset: cube-double-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -108,7 +108,7 @@ cube-double-singletask-task3-v0:
   gamma: 0.995
   batch_size: 256
   dataset: cube-double-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -121,7 +121,7 @@ cube-double-singletask-task4-v0:
   gamma: 0.995
   batch_size: 256
   dataset: cube-double-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -134,7 +134,7 @@ cube-double-singletask-task5-v0:
   gamma: 0.995
   batch_size: 256
   dataset: cube-double-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -147,7 +147,7 @@ scene-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -160,7 +160,7 @@ scene-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -173,7 +173,7 @@ scene-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -186,7 +186,7 @@ scene-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -199,7 +199,7 @@ scene-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -212,7 +212,7 @@ puzzle-3x3-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -225,7 +225,7 @@ puzzle-3x3-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -238,7 +238,7 @@ puzzle-3x3-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -251,7 +251,7 @@ puzzle-3x3-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -264,7 +264,7 @@ puzzle-3x3-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -277,7 +277,7 @@ puzzle-4x4-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -290,7 +290,7 @@ puzzle-4x4-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -303,7 +303,7 @@ puzzle-4x4-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -316,7 +316,7 @@ puzzle-4x4-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -329,4 +329,4 @@ puzzle-4x4-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper

@@ -21,7 +21,7 @@ cube-single-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -39,7 +39,7 @@ cube-single-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -57,7 +57,7 @@ cube-single-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -75,7 +75,7 @@ cube-single-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-single-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -93,7 +93,7 @@ cube-single-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: cube-single-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -111,7 +111,7 @@ cube-double-singletask-task1-v0:
   gamma: 0.995
   batch_size: 256
   dataset: cube-double-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -129,7 +129,7 @@ cube-double-singletask-task2-v0:
   gamma: 0.995
   batch_size: 256
   dataset: cube-double-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -147,7 +147,7 @@ cube-double-singletask-task3-v0:
   gamma: 0.995
   batch_size: 256
   dataset: cube-double-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -165,7 +165,7 @@ cube-double-singletask-task4-v0:
   gamma: 0.995
   batch_size: 256
   dataset: cube-double-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 cube-double-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -183,7 +183,7 @@ cube-double-singletask-task5-v0:
   gamma: 0.995
   batch_size: 256
   dataset: cube-double-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -201,7 +201,7 @@ scene-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -219,7 +219,7 @@ scene-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -237,7 +237,7 @@ scene-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -255,7 +255,7 @@ scene-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 scene-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -273,7 +273,7 @@ scene-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: scene-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -291,7 +291,7 @@ puzzle-3x3-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -309,7 +309,7 @@ puzzle-3x3-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -327,7 +327,7 @@ puzzle-3x3-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -345,7 +345,7 @@ puzzle-3x3-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-3x3-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -363,7 +363,7 @@ puzzle-3x3-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-3x3-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task1-v0:
   n_timesteps: !!float 1e+06
@@ -381,7 +381,7 @@ puzzle-4x4-singletask-task1-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task1-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task2-v0:
   n_timesteps: !!float 1e+06
@@ -399,7 +399,7 @@ puzzle-4x4-singletask-task2-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task2-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task3-v0:
   n_timesteps: !!float 1e+06
@@ -417,7 +417,7 @@ puzzle-4x4-singletask-task3-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task3-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task4-v0:
   n_timesteps: !!float 1e+06
@@ -435,7 +435,7 @@ puzzle-4x4-singletask-task4-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task4-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
 
 puzzle-4x4-singletask-task5-v0:
   n_timesteps: !!float 1e+06
@@ -453,4 +453,4 @@ puzzle-4x4-singletask-task5-v0:
   gamma: 0.99
   batch_size: 256
   dataset: puzzle-4x4-play-singletask-task5-v0
-  env_wrapper: sb3_cfql.envs.IsSuccessWrapper
+  env_wrapper: sb3_cfql.common.env_util.IsSuccessWrapper
