@@ -16,11 +16,10 @@ The shared pieces (``EncodedNet``, ``CriticEnsemble``, the base ``OfflinePolicy`
 from __future__ import annotations
 
 from functools import partial
-from typing import Any, Dict, List, Optional, Type, Union
+from typing import Any, Dict, List, Optional, Union
 
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 
 from sb3_cfql.common.causal import make_discriminator
@@ -50,25 +49,22 @@ class CFQLPolicy(OfflinePolicy):
     :param critic_layer_norm: LayerNorm in the critic (reference: True)
     :param actor_layer_norm: LayerNorm in the BC flow and one-step actor (reference: False)
     :param discriminator_layer_norm: LayerNorm in the discriminator (reference: True)
-    :param features_extractor_class: encoder class; one instance per network (and a Polyak copy for the
-        target critic) unless ``share_features_extractor``
-    :param features_extractor_kwargs: its keyword arguments
-    :param share_features_extractor: one encoder for all networks. Cheaper (one encoder pass instead of
-        four); the shared encoder is then trained by the sum of the critic, BC flow, distillation,
-        discriminator and actor Q losses (the Q term through the one-step actor's input; the critic's
-        features are read detached there), which the reference never does (each encoder there sees only
-        its network's loss). The target critic keeps its own Polyak copy of the shared encoder.
-    :param normalize_images: divide images by 255 before an encoder that does not do it itself (SB3's
-        ``NatureCNN``, ``CombinedExtractor``); the IMPALA encoders always scale their uint8 input, so for them
-        this flag changes nothing
-    :param optimizer_class: optimizer (reference: Adam, default betas/eps, no weight decay)
-    :param optimizer_kwargs: its keyword arguments (Adam defaults to ``fused=True``: the same update in one
-        kernel; pass ``fused=False`` or ``foreach=...`` to choose another implementation)
+    :param base_kwargs: the encoder and optimizer arguments of :class:`~sb3_cfql.common.policies.OfflinePolicy`
+        (``features_extractor_class``, ``features_extractor_kwargs``, ``share_features_extractor``,
+        ``normalize_images``, ``optimizer_class``, ``optimizer_kwargs``): one encoder each for the critic, the BC flow,
+        the one-step policy and the discriminator (and the target critic's copy)
     """
 
     net_names = NET_NAMES
     target_names = ("critic_target",)
     algorithm_name = "CFQL"
+
+    # the constructor's own arguments, kept by keep_arguments
+    n_critics: int
+    causal: bool
+    critic_layer_norm: bool
+    actor_layer_norm: bool
+    discriminator_layer_norm: bool
 
     def __init__(
         self,
@@ -81,30 +77,16 @@ class CFQLPolicy(OfflinePolicy):
         critic_layer_norm: bool = True,
         actor_layer_norm: bool = False,
         discriminator_layer_norm: bool = True,
-        features_extractor_class: Type[BaseFeaturesExtractor] = FlattenExtractor,
-        features_extractor_kwargs: Optional[Dict[str, Any]] = None,
-        share_features_extractor: bool = False,
-        normalize_images: bool = True,
-        optimizer_class: Type[th.optim.Optimizer] = th.optim.Adam,
-        optimizer_kwargs: Optional[Dict[str, Any]] = None,
+        **base_kwargs: Any,
     ):
-        self.n_critics = n_critics
-        self.causal = causal
-        self.critic_layer_norm = critic_layer_norm
-        self.actor_layer_norm = actor_layer_norm
-        self.discriminator_layer_norm = discriminator_layer_norm
-        super().__init__(
-            observation_space,
-            action_space,
-            lr_schedule,
-            net_arch=net_arch,
-            features_extractor_class=features_extractor_class,
-            features_extractor_kwargs=features_extractor_kwargs,
-            share_features_extractor=share_features_extractor,
-            normalize_images=normalize_images,
-            optimizer_class=optimizer_class,
-            optimizer_kwargs=optimizer_kwargs,
+        self.keep_arguments(
+            n_critics=n_critics,
+            causal=causal,
+            critic_layer_norm=critic_layer_norm,
+            actor_layer_norm=actor_layer_norm,
+            discriminator_layer_norm=discriminator_layer_norm,
         )
+        super().__init__(observation_space, action_space, lr_schedule, net_arch=net_arch, **base_kwargs)
         self._build(self.arch, lr_schedule)
 
     def _build(self, arch: Dict[str, List[int]], lr_schedule: Schedule) -> None:
@@ -132,19 +114,6 @@ class CFQLPolicy(OfflinePolicy):
         # The target critic copies the critic with its encoder (a shared encoder is copied too).
         self.critic_target = self.make_target(self.critic)
         self.make_optimizer(lr_schedule)
-
-    def _get_constructor_parameters(self) -> Dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(
-            dict(
-                n_critics=self.n_critics,
-                causal=self.causal,
-                critic_layer_norm=self.critic_layer_norm,
-                actor_layer_norm=self.actor_layer_norm,
-                discriminator_layer_norm=self.discriminator_layer_norm,
-            )
-        )
-        return data
 
     # ----------------------------------------------------------------------------------------- acting
     def one_step_actions(self, obs: PyTorchObs, noise: th.Tensor) -> th.Tensor:

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import copy
 import os
-from typing import IO, Any, Dict, List, Optional, Sequence, Type, TypeVar, Union, cast
+from typing import IO, Any, Dict, List, Optional, Sequence, Tuple, Type, TypeVar, Union, cast
 
 import numpy as np
 import torch as th
@@ -146,7 +146,9 @@ class OfflinePolicy(BasePolicy):
 
     A subclass lists its networks in ``net_names`` (the keys ``net_arch`` may use), builds them in
     :meth:`_build_networks` with :meth:`make_encoder`, and names its Polyak target copies in
-    ``target_names`` (made by :meth:`make_target`). The optimizer is one Adam over every parameter that is
+    ``target_names`` (made by :meth:`make_target`). Its constructor takes its own arguments, keeps them with
+    :meth:`keep_arguments` (so that a policy saved on its own loads with them) and passes the encoder and
+    optimizer arguments below on as ``**base_kwargs``. The optimizer is one Adam over every parameter that is
     not a target's (a shared encoder counted once), as the reference agents use one Adam.
 
     :param observation_space: observation space
@@ -170,6 +172,8 @@ class OfflinePolicy(BasePolicy):
     target_names: Sequence[str] = ()
     #: the algorithm's name in error messages
     algorithm_name: str = "this algorithm"
+    #: the subclass's own constructor arguments (:meth:`keep_arguments`), saved with the policy
+    kept_arguments: Tuple[str, ...] = ()
 
     def __init__(
         self,
@@ -248,6 +252,17 @@ class OfflinePolicy(BasePolicy):
             optimizer_kwargs["fused"] = True
         self.optimizer = self.optimizer_class(unique, lr=lr_schedule(1), **optimizer_kwargs)  # type: ignore[call-arg]
 
+    def keep_arguments(self, **arguments: Any) -> None:
+        """Keep a subclass's own constructor arguments as attributes of the same names (call it before this
+        class's ``__init__``): they are saved with the policy and given back to the constructor when a policy
+        saved on its own is loaded (``_get_constructor_parameters``).
+
+        :param arguments: name -> value
+        """
+        for name, value in arguments.items():
+            setattr(self, name, value)
+        self.kept_arguments = self.kept_arguments + tuple(arguments)
+
     def _get_constructor_parameters(self) -> Dict[str, Any]:
         data = super()._get_constructor_parameters()
         data.update(
@@ -261,6 +276,7 @@ class OfflinePolicy(BasePolicy):
                 optimizer_kwargs=self.optimizer_kwargs,
             )
         )
+        data.update({name: getattr(self, name) for name in self.kept_arguments})
         return data
 
     @staticmethod

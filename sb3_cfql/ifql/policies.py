@@ -14,11 +14,10 @@ flow, are clipped to [-1, 1], and the candidate with the highest ``min_k Q_k(s, 
 from __future__ import annotations
 
 from functools import partial
-from typing import Any, Dict, List, Optional, Type, Union
+from typing import Any, Dict, List, Optional, Union
 
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 
 from sb3_cfql.common.flow import euler_integrate
@@ -49,20 +48,23 @@ class IFQLPolicy(OfflinePolicy):
     :param flow_steps: number M of Euler steps of the flow (reference: 10)
     :param layer_norm: LayerNorm in the value and critic networks (reference: True)
     :param actor_layer_norm: LayerNorm in the flow (reference: False)
-    :param features_extractor_class: encoder class; one instance per network (and a Polyak copy for the
-        target critic) unless ``share_features_extractor``
-    :param features_extractor_kwargs: its keyword arguments
-    :param share_features_extractor: one encoder for all networks, trained by the sum of the three losses
-        (the reference never does it)
-    :param normalize_images: divide images by 255 before an encoder that does not do it itself
-    :param optimizer_class: optimizer (reference: Adam)
-    :param optimizer_kwargs: its keyword arguments
+    :param base_kwargs: the encoder and optimizer arguments of :class:`~sb3_cfql.common.policies.OfflinePolicy`
+        (``features_extractor_class``, ``features_extractor_kwargs``, ``share_features_extractor``,
+        ``normalize_images``, ``optimizer_class``, ``optimizer_kwargs``): one encoder each for the value, the critic and
+        the BC flow (and the target critic's copy)
     """
 
     net_names = ("value", "critic", "flow")
     target_names = ("critic_target",)
     algorithm_name = "IFQL"
     fixed_noise: th.Tensor
+
+    # the constructor's own arguments, kept by keep_arguments
+    n_critics: int
+    num_samples: int
+    flow_steps: int
+    layer_norm: bool
+    actor_layer_norm: bool
 
     def __init__(
         self,
@@ -75,30 +77,16 @@ class IFQLPolicy(OfflinePolicy):
         flow_steps: int = 10,
         layer_norm: bool = True,
         actor_layer_norm: bool = False,
-        features_extractor_class: Type[BaseFeaturesExtractor] = FlattenExtractor,
-        features_extractor_kwargs: Optional[Dict[str, Any]] = None,
-        share_features_extractor: bool = False,
-        normalize_images: bool = True,
-        optimizer_class: Type[th.optim.Optimizer] = th.optim.Adam,
-        optimizer_kwargs: Optional[Dict[str, Any]] = None,
+        **base_kwargs: Any,
     ):
-        self.n_critics = n_critics
-        self.num_samples = num_samples
-        self.flow_steps = flow_steps
-        self.layer_norm = layer_norm
-        self.actor_layer_norm = actor_layer_norm
-        super().__init__(
-            observation_space,
-            action_space,
-            lr_schedule,
-            net_arch=net_arch,
-            features_extractor_class=features_extractor_class,
-            features_extractor_kwargs=features_extractor_kwargs,
-            share_features_extractor=share_features_extractor,
-            normalize_images=normalize_images,
-            optimizer_class=optimizer_class,
-            optimizer_kwargs=optimizer_kwargs,
+        self.keep_arguments(
+            n_critics=n_critics,
+            num_samples=num_samples,
+            flow_steps=flow_steps,
+            layer_norm=layer_norm,
+            actor_layer_norm=actor_layer_norm,
         )
+        super().__init__(observation_space, action_space, lr_schedule, net_arch=net_arch, **base_kwargs)
         act, obs_space, scale, arch = self.action_dim, self.observation_space, self.normalize_images, self.arch
         enc = self.make_encoder()
         self.value = ValueNet(enc, MLP(enc.features_dim, arch["value"], 1, layer_norm=layer_norm), obs_space, scale)
@@ -118,17 +106,6 @@ class IFQLPolicy(OfflinePolicy):
         generator = th.Generator().manual_seed(FIXED_NOISE_SEED)
         self.register_buffer("fixed_noise", th.randn(num_samples, act, generator=generator))
         self.make_optimizer(lr_schedule)
-
-    def _get_constructor_parameters(self) -> Dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(
-            n_critics=self.n_critics,
-            num_samples=self.num_samples,
-            flow_steps=self.flow_steps,
-            layer_norm=self.layer_norm,
-            actor_layer_norm=self.actor_layer_norm,
-        )
-        return data
 
     def encode_all(self, obs: PyTorchObs) -> Dict[str, th.Tensor]:
         """``enc(s)`` of every network (one pass of the shared encoder when ``share_features_extractor``)."""

@@ -11,11 +11,10 @@ As in the reference agent (``docs/algorithms.md``, IQL), each network has its ow
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Optional, Type, Union, cast
+from typing import Any, Dict, List, Optional, Union, cast
 
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 
 from sb3_cfql.common.networks import MLP, EnsembleMLP, GaussianHead
@@ -59,18 +58,21 @@ class IQLPolicy(GaussianActorPolicy):
     :param layer_norm: LayerNorm in the value and critic networks (reference: True)
     :param actor_layer_norm: LayerNorm in the actor (reference: False)
     :param const_std: the actor's standard deviation is fixed to 1 (reference: True); else a learned vector
-    :param features_extractor_class: encoder class; one instance per network (and a Polyak copy for the
-        target critic) unless ``share_features_extractor``
-    :param features_extractor_kwargs: its keyword arguments
-    :param share_features_extractor: one encoder for all networks (the reference never does it)
-    :param normalize_images: divide images by 255 before an encoder that does not do it itself
-    :param optimizer_class: optimizer (reference: Adam)
-    :param optimizer_kwargs: its keyword arguments
+    :param base_kwargs: the encoder and optimizer arguments of :class:`~sb3_cfql.common.policies.OfflinePolicy`
+        (``features_extractor_class``, ``features_extractor_kwargs``, ``share_features_extractor``,
+        ``normalize_images``, ``optimizer_class``, ``optimizer_kwargs``): one encoder each for the value, the critic and
+        the actor (and the target critic's copy)
     """
 
     net_names = ("value", "critic", "actor")
     target_names = ("critic_target",)
     algorithm_name = "IQL"
+
+    # the constructor's own arguments, kept by keep_arguments
+    n_critics: int
+    layer_norm: bool
+    actor_layer_norm: bool
+    const_std: bool
 
     def __init__(
         self,
@@ -82,29 +84,12 @@ class IQLPolicy(GaussianActorPolicy):
         layer_norm: bool = True,
         actor_layer_norm: bool = False,
         const_std: bool = True,
-        features_extractor_class: Type[BaseFeaturesExtractor] = FlattenExtractor,
-        features_extractor_kwargs: Optional[Dict[str, Any]] = None,
-        share_features_extractor: bool = False,
-        normalize_images: bool = True,
-        optimizer_class: Type[th.optim.Optimizer] = th.optim.Adam,
-        optimizer_kwargs: Optional[Dict[str, Any]] = None,
+        **base_kwargs: Any,
     ):
-        self.n_critics = n_critics
-        self.layer_norm = layer_norm
-        self.actor_layer_norm = actor_layer_norm
-        self.const_std = const_std
-        super().__init__(
-            observation_space,
-            action_space,
-            lr_schedule,
-            net_arch=net_arch,
-            features_extractor_class=features_extractor_class,
-            features_extractor_kwargs=features_extractor_kwargs,
-            share_features_extractor=share_features_extractor,
-            normalize_images=normalize_images,
-            optimizer_class=optimizer_class,
-            optimizer_kwargs=optimizer_kwargs,
+        self.keep_arguments(
+            n_critics=n_critics, layer_norm=layer_norm, actor_layer_norm=actor_layer_norm, const_std=const_std
         )
+        super().__init__(observation_space, action_space, lr_schedule, net_arch=net_arch, **base_kwargs)
         act, obs_space, scale, arch = self.action_dim, self.observation_space, self.normalize_images, self.arch
         enc = self.make_encoder()
         self.value = ValueNet(enc, MLP(enc.features_dim, arch["value"], 1, layer_norm=layer_norm), obs_space, scale)
@@ -124,16 +109,6 @@ class IQLPolicy(GaussianActorPolicy):
         )
         self.critic_target = self.make_target(self.critic)
         self.make_optimizer(lr_schedule)
-
-    def _get_constructor_parameters(self) -> Dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(
-            n_critics=self.n_critics,
-            layer_norm=self.layer_norm,
-            actor_layer_norm=self.actor_layer_norm,
-            const_std=self.const_std,
-        )
-        return data
 
 
 #: ``"MlpPolicy"``, ``"CnnPolicy"``, ``"MultiInputPolicy"`` (:func:`~sb3_cfql.common.policies.policy_aliases`)

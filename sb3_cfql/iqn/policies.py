@@ -17,11 +17,10 @@ from __future__ import annotations
 
 import math
 from functools import partial
-from typing import Any, Dict, List, Optional, Tuple, Type, Union
+from typing import Any, Dict, List, Optional, Tuple, Union
 
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
@@ -117,13 +116,10 @@ class IQNPolicy(OfflinePolicy):
     :param flow_steps: Euler steps of the BC flow (reference: 10)
     :param quantile_agg: how ``pi_RS`` aggregates the members' quantiles: "mean" (reference) or "min"
     :param clip_flow_actions: clip to [-1, 1] after every Euler step (reference: True); else only at the end
-    :param features_extractor_class: encoder class; one instance per network (and a Polyak copy for the
-        target critic) unless ``share_features_extractor``
-    :param features_extractor_kwargs: its keyword arguments
-    :param share_features_extractor: one encoder for all networks (the reference never does it)
-    :param normalize_images: divide images by 255 before an encoder that does not do it itself
-    :param optimizer_class: optimizer (reference: Adam)
-    :param optimizer_kwargs: its keyword arguments
+    :param base_kwargs: the encoder and optimizer arguments of :class:`~sb3_cfql.common.policies.OfflinePolicy`
+        (``features_extractor_class``, ``features_extractor_kwargs``, ``share_features_extractor``,
+        ``normalize_images``, ``optimizer_class``, ``optimizer_kwargs``): one encoder each for the quantile critic and
+        the BC flow (and the targets' copies)
     """
 
     net_names = ("critic", "flow")
@@ -131,6 +127,18 @@ class IQNPolicy(OfflinePolicy):
     algorithm_name = "IQN"
     fixed_noises: th.Tensor  # buffers (registered in __init__)
     midpoint_taus: th.Tensor
+
+    # the constructor's own arguments, kept by keep_arguments
+    n_critics: int
+    critic_layer_norm: bool
+    actor_layer_norm: bool
+    num_cosines: int
+    embedding_dim: int
+    num_samples: int
+    num_quantiles: int
+    flow_steps: int
+    quantile_agg: str
+    clip_flow_actions: bool
 
     def __init__(
         self,
@@ -148,35 +156,21 @@ class IQNPolicy(OfflinePolicy):
         flow_steps: int = 10,
         quantile_agg: str = "mean",
         clip_flow_actions: bool = True,
-        features_extractor_class: Type[BaseFeaturesExtractor] = FlattenExtractor,
-        features_extractor_kwargs: Optional[Dict[str, Any]] = None,
-        share_features_extractor: bool = False,
-        normalize_images: bool = True,
-        optimizer_class: Type[th.optim.Optimizer] = th.optim.Adam,
-        optimizer_kwargs: Optional[Dict[str, Any]] = None,
+        **base_kwargs: Any,
     ):
-        self.n_critics = n_critics
-        self.critic_layer_norm = critic_layer_norm
-        self.actor_layer_norm = actor_layer_norm
-        self.num_cosines = num_cosines
-        self.embedding_dim = embedding_dim
-        self.num_samples = num_samples
-        self.num_quantiles = num_quantiles
-        self.flow_steps = flow_steps
-        self.quantile_agg = quantile_agg
-        self.clip_flow_actions = clip_flow_actions
-        super().__init__(
-            observation_space,
-            action_space,
-            lr_schedule,
-            net_arch=net_arch,
-            features_extractor_class=features_extractor_class,
-            features_extractor_kwargs=features_extractor_kwargs,
-            share_features_extractor=share_features_extractor,
-            normalize_images=normalize_images,
-            optimizer_class=optimizer_class,
-            optimizer_kwargs=optimizer_kwargs,
+        self.keep_arguments(
+            n_critics=n_critics,
+            critic_layer_norm=critic_layer_norm,
+            actor_layer_norm=actor_layer_norm,
+            num_cosines=num_cosines,
+            embedding_dim=embedding_dim,
+            num_samples=num_samples,
+            num_quantiles=num_quantiles,
+            flow_steps=flow_steps,
+            quantile_agg=quantile_agg,
+            clip_flow_actions=clip_flow_actions,
         )
+        super().__init__(observation_space, action_space, lr_schedule, net_arch=net_arch, **base_kwargs)
         act, obs_space, scale, arch = self.action_dim, self.observation_space, self.normalize_images, self.arch
         enc = self.make_encoder()
         head = ImplicitQuantileHead(
@@ -196,22 +190,6 @@ class IQNPolicy(OfflinePolicy):
             "midpoint_taus", (th.arange(num_quantiles, dtype=th.float32) + 0.5) / num_quantiles, persistent=False
         )
         self.make_optimizer(lr_schedule)
-
-    def _get_constructor_parameters(self) -> Dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(
-            n_critics=self.n_critics,
-            critic_layer_norm=self.critic_layer_norm,
-            actor_layer_norm=self.actor_layer_norm,
-            num_cosines=self.num_cosines,
-            embedding_dim=self.embedding_dim,
-            num_samples=self.num_samples,
-            num_quantiles=self.num_quantiles,
-            flow_steps=self.flow_steps,
-            quantile_agg=self.quantile_agg,
-            clip_flow_actions=self.clip_flow_actions,
-        )
-        return data
 
     # ------------------------------------------------------------------------------------ flow policy
     def flow_actions_from_features(self, features: th.Tensor, noise: th.Tensor) -> th.Tensor:

@@ -10,11 +10,10 @@ As in the reference agent (``docs/algorithms.md``, ReBRAC), each network has its
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Optional, Type, Union
+from typing import Any, Dict, List, Optional, Union
 
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 
 from sb3_cfql.common.networks import EnsembleMLP, GaussianHead
@@ -34,18 +33,22 @@ class ReBRACPolicy(OfflinePolicy):
     :param actor_layer_norm: LayerNorm in the actor (reference: False)
     :param actor_noise: standard deviation of the exploration noise of a stochastic ``predict`` (reference: 0.2)
     :param actor_noise_clip: its clipping threshold (reference: 0.5)
-    :param features_extractor_class: encoder class; one instance per network (and a Polyak copy for each
-        target) unless ``share_features_extractor``
-    :param features_extractor_kwargs: its keyword arguments
-    :param share_features_extractor: one encoder for all networks (the reference never does it)
-    :param normalize_images: divide images by 255 before an encoder that does not do it itself
-    :param optimizer_class: optimizer (reference: Adam)
-    :param optimizer_kwargs: its keyword arguments
+    :param base_kwargs: the encoder and optimizer arguments of :class:`~sb3_cfql.common.policies.OfflinePolicy`
+        (``features_extractor_class``, ``features_extractor_kwargs``, ``share_features_extractor``,
+        ``normalize_images``, ``optimizer_class``, ``optimizer_kwargs``): one encoder each for the critic and the actor
+        (and the targets' copies)
     """
 
     net_names = ("critic", "actor")
     target_names = ("critic_target", "actor_target")
     algorithm_name = "ReBRAC"
+
+    # the constructor's own arguments, kept by keep_arguments
+    n_critics: int
+    layer_norm: bool
+    actor_layer_norm: bool
+    actor_noise: float
+    actor_noise_clip: float
 
     def __init__(
         self,
@@ -58,30 +61,16 @@ class ReBRACPolicy(OfflinePolicy):
         actor_layer_norm: bool = False,
         actor_noise: float = 0.2,
         actor_noise_clip: float = 0.5,
-        features_extractor_class: Type[BaseFeaturesExtractor] = FlattenExtractor,
-        features_extractor_kwargs: Optional[Dict[str, Any]] = None,
-        share_features_extractor: bool = False,
-        normalize_images: bool = True,
-        optimizer_class: Type[th.optim.Optimizer] = th.optim.Adam,
-        optimizer_kwargs: Optional[Dict[str, Any]] = None,
+        **base_kwargs: Any,
     ):
-        self.n_critics = n_critics
-        self.layer_norm = layer_norm
-        self.actor_layer_norm = actor_layer_norm
-        self.actor_noise = actor_noise
-        self.actor_noise_clip = actor_noise_clip
-        super().__init__(
-            observation_space,
-            action_space,
-            lr_schedule,
-            net_arch=net_arch,
-            features_extractor_class=features_extractor_class,
-            features_extractor_kwargs=features_extractor_kwargs,
-            share_features_extractor=share_features_extractor,
-            normalize_images=normalize_images,
-            optimizer_class=optimizer_class,
-            optimizer_kwargs=optimizer_kwargs,
+        self.keep_arguments(
+            n_critics=n_critics,
+            layer_norm=layer_norm,
+            actor_layer_norm=actor_layer_norm,
+            actor_noise=actor_noise,
+            actor_noise_clip=actor_noise_clip,
         )
+        super().__init__(observation_space, action_space, lr_schedule, net_arch=net_arch, **base_kwargs)
         act, obs_space, scale, arch = self.action_dim, self.observation_space, self.normalize_images, self.arch
         enc = self.make_encoder()
         self.critic = CriticEnsemble(
@@ -97,17 +86,6 @@ class ReBRACPolicy(OfflinePolicy):
         self.critic_target = self.make_target(self.critic)
         self.actor_target = self.make_target(self.actor)
         self.make_optimizer(lr_schedule)
-
-    def _get_constructor_parameters(self) -> Dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(
-            n_critics=self.n_critics,
-            layer_norm=self.layer_norm,
-            actor_layer_norm=self.actor_layer_norm,
-            actor_noise=self.actor_noise,
-            actor_noise_clip=self.actor_noise_clip,
-        )
-        return data
 
     def mode_actions(self, obs: PyTorchObs) -> th.Tensor:
         """``tanh(mu(s))``: the action ReBRAC takes (and the one its actor loss differentiates)."""

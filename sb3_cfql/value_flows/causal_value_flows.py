@@ -30,8 +30,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, ReplayBufferSamples, Schedule
 
 from sb3_cfql.common.causal import CausalObjective, make_discriminator
-from sb3_cfql.common.policies import EncodedNet
-from sb3_cfql.common.torch_layers import ImpalaCombinedExtractor, ImpalaEncoder
+from sb3_cfql.common.policies import EncodedNet, policy_aliases
 from sb3_cfql.common.validation import check_arguments
 from sb3_cfql.value_flows.policies import ValueFlowsPolicy
 from sb3_cfql.value_flows.value_flows import ValueFlows
@@ -78,6 +77,12 @@ class CausalValueFlowsPolicy(ValueFlowsPolicy):
     net_names = ("critic", "flow", "actor", "discriminator")
     algorithm_name = "CausalValueFlows"
 
+    # the constructor's own arguments, kept by keep_arguments
+    causal: bool
+    causal_in: str
+    causal_return_steps: Optional[int]
+    discriminator_layer_norm: bool
+
     def __init__(
         self,
         observation_space: spaces.Space,
@@ -89,10 +94,12 @@ class CausalValueFlowsPolicy(ValueFlowsPolicy):
         discriminator_layer_norm: bool = True,
         **kwargs: Any,
     ):
-        self.causal = causal
-        self.causal_in = causal_in
-        self.causal_return_steps = causal_return_steps
-        self.discriminator_layer_norm = discriminator_layer_norm
+        self.keep_arguments(
+            causal=causal,
+            causal_in=causal_in,
+            causal_return_steps=causal_return_steps,
+            discriminator_layer_norm=discriminator_layer_norm,
+        )
         super().__init__(observation_space, action_space, lr_schedule, **kwargs)
 
     def _build_extra_networks(self) -> None:
@@ -102,16 +109,6 @@ class CausalValueFlowsPolicy(ValueFlowsPolicy):
             named = isinstance(self.net_arch, dict) and "discriminator" in self.net_arch
             hidden = self.arch["discriminator"] if named else self.arch["critic"]
             self.discriminator = make_discriminator(self, hidden, layer_norm=self.discriminator_layer_norm)
-
-    def _get_constructor_parameters(self) -> Dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(
-            causal=self.causal,
-            causal_in=self.causal_in,
-            causal_return_steps=self.causal_return_steps,
-            discriminator_layer_norm=self.discriminator_layer_norm,
-        )
-        return data
 
     @property
     def causal_acting(self) -> bool:
@@ -146,25 +143,11 @@ class CausalValueFlowsPolicy(ValueFlowsPolicy):
         return CausalObjective.causal_q(qs, CausalObjective.factual_weight(logits.float()))
 
 
-MlpPolicy = CausalValueFlowsPolicy
-
-
-class CnnPolicy(CausalValueFlowsPolicy):
-    """Causal Value Flows policy for image observations: Value Flows' IMPALA encoders and one for the discriminator.
-    Takes the arguments of :class:`CausalValueFlowsPolicy`."""
-
-    def __init__(self, observation_space: spaces.Space, action_space: spaces.Box, lr_schedule: Schedule, **kwargs: Any):
-        kwargs.setdefault("features_extractor_class", ImpalaEncoder)
-        super().__init__(observation_space, action_space, lr_schedule, **kwargs)
-
-
-class MultiInputPolicy(CausalValueFlowsPolicy):
-    """Causal Value Flows policy for ``Dict`` observations (an IMPALA encoder per image key in each encoder).
-    Takes the arguments of :class:`CausalValueFlowsPolicy`."""
-
-    def __init__(self, observation_space: spaces.Space, action_space: spaces.Box, lr_schedule: Schedule, **kwargs: Any):
-        kwargs.setdefault("features_extractor_class", ImpalaCombinedExtractor)
-        super().__init__(observation_space, action_space, lr_schedule, **kwargs)
+#: ``"MlpPolicy"``, ``"CnnPolicy"``, ``"MultiInputPolicy"`` (:func:`~sb3_cfql.common.policies.policy_aliases`)
+POLICY_ALIASES = policy_aliases(CausalValueFlowsPolicy)
+MlpPolicy = POLICY_ALIASES["MlpPolicy"]
+CnnPolicy = POLICY_ALIASES["CnnPolicy"]
+MultiInputPolicy = POLICY_ALIASES["MultiInputPolicy"]
 
 
 class CausalValueFlows(CausalObjective, ValueFlows):
@@ -190,11 +173,7 @@ class CausalValueFlows(CausalObjective, ValueFlows):
     :param kwargs: the other arguments of :class:`~sb3_cfql.value_flows.value_flows.ValueFlows`
     """
 
-    policy_aliases: ClassVar[Dict[str, Type[BasePolicy]]] = {
-        "MlpPolicy": MlpPolicy,
-        "CnnPolicy": CnnPolicy,
-        "MultiInputPolicy": MultiInputPolicy,
-    }
+    policy_aliases: ClassVar[Dict[str, Type[BasePolicy]]] = POLICY_ALIASES
     Inputs = CausalValueFlowsInputs
     policy: CausalValueFlowsPolicy
     plain_objective: ClassVar[str] = "value_flows"

@@ -18,18 +18,16 @@ BC-flow samples per state, scored by the one-step Q readout, the best taken; or 
 from __future__ import annotations
 
 from functools import partial
-from typing import Any, Dict, List, Optional, Tuple, Type, Union, cast
+from typing import Any, Dict, List, Optional, Tuple, Union, cast
 
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch.func import jvp
 
 from sb3_cfql.common.flow import euler_integrate
 from sb3_cfql.common.networks import MLP, EnsembleMLP
-from sb3_cfql.common.policies import ActingModule, EncodedNet, OfflinePolicy
-from sb3_cfql.common.torch_layers import ImpalaCombinedExtractor, ImpalaEncoder
+from sb3_cfql.common.policies import ActingModule, EncodedNet, OfflinePolicy, policy_aliases
 
 #: Seed of the generator that draws the fixed candidate noises of ``predict(deterministic=True)``.
 FIXED_NOISE_SEED = 0
@@ -96,14 +94,10 @@ class ValueFlowsPolicy(OfflinePolicy):
     :param actor_layer_norm: LayerNorm in the BC flow and the one-step policy (reference: True)
     :param extraction: how the policy acts, "rs" (rejection sampling) or "rpg" (the one-step policy); the algorithm
         sets it (``policy_extraction``), and a policy saved on its own keeps it
-    :param features_extractor_class: encoder class: one for the return fields, one for their targets, one for the
-        BC flow, one for the one-step policy (one for everything with ``share_features_extractor``)
-    :param features_extractor_kwargs: its keyword arguments
-    :param share_features_extractor: one encoder for all networks (the reference never does it); the target
-        fields keep their own Polyak copy
-    :param normalize_images: divide images by 255 before an encoder that does not do it itself
-    :param optimizer_class: optimizer (reference: Adam)
-    :param optimizer_kwargs: its keyword arguments
+    :param base_kwargs: the encoder and optimizer arguments of :class:`~sb3_cfql.common.policies.OfflinePolicy`
+        (``features_extractor_class``, ``features_extractor_kwargs``, ``share_features_extractor``,
+        ``normalize_images``, ``optimizer_class``, ``optimizer_kwargs``): one encoder each for the return fields, the BC
+        flow and the one-step policy (and the target fields' copy)
     """
 
     net_names: Tuple[str, ...] = ("critic", "flow", "actor")
@@ -113,6 +107,17 @@ class ValueFlowsPolicy(OfflinePolicy):
     return_bounds: th.Tensor
     critic: ReturnFields  # the networks (made in _build)
     critic_target: ReturnFields
+
+    # the constructor's own arguments, kept by keep_arguments
+    n_critics: int
+    num_samples: int
+    flow_steps: int
+    q_agg: str
+    clip_flow_actions: bool
+    clip_flow_returns: bool
+    value_layer_norm: bool
+    actor_layer_norm: bool
+    extraction: str
 
     def __init__(
         self,
@@ -129,37 +134,24 @@ class ValueFlowsPolicy(OfflinePolicy):
         value_layer_norm: bool = True,
         actor_layer_norm: bool = True,
         extraction: str = "rs",
-        features_extractor_class: Type[BaseFeaturesExtractor] = FlattenExtractor,
-        features_extractor_kwargs: Optional[Dict[str, Any]] = None,
-        share_features_extractor: bool = False,
-        normalize_images: bool = True,
-        optimizer_class: Type[th.optim.Optimizer] = th.optim.Adam,
-        optimizer_kwargs: Optional[Dict[str, Any]] = None,
+        **base_kwargs: Any,
     ):
-        self.n_critics = n_critics
-        self.num_samples = num_samples
-        self.flow_steps = flow_steps
-        self.q_agg = q_agg
-        self.clip_flow_actions = clip_flow_actions
-        self.clip_flow_returns = clip_flow_returns
-        self.value_layer_norm = value_layer_norm
-        self.actor_layer_norm = actor_layer_norm
+        self.keep_arguments(
+            n_critics=n_critics,
+            num_samples=num_samples,
+            flow_steps=flow_steps,
+            q_agg=q_agg,
+            clip_flow_actions=clip_flow_actions,
+            clip_flow_returns=clip_flow_returns,
+            value_layer_norm=value_layer_norm,
+            actor_layer_norm=actor_layer_norm,
+        )
         if extraction not in EXTRACTIONS:
             raise ValueError(f"{self.algorithm_name}: extraction must be one of {EXTRACTIONS}, got {extraction!r}")
-        #: how the policy acts: "rs" (rejection sampling) or "rpg" (the one-step policy); set by the algorithm
-        self.extraction = extraction
-        super().__init__(
-            observation_space,
-            action_space,
-            lr_schedule,
-            net_arch=net_arch,
-            features_extractor_class=features_extractor_class,
-            features_extractor_kwargs=features_extractor_kwargs,
-            share_features_extractor=share_features_extractor,
-            normalize_images=normalize_images,
-            optimizer_class=optimizer_class,
-            optimizer_kwargs=optimizer_kwargs,
-        )
+        # How the policy acts: "rs" (rejection sampling) or "rpg" (the one-step policy); set by the algorithm, and
+        # saved with a policy saved on its own.
+        self.keep_arguments(extraction=extraction)
+        super().__init__(observation_space, action_space, lr_schedule, net_arch=net_arch, **base_kwargs)
         self._build_networks()
         # Drawn from a private generator: building the policy consumes no draws of the global RNG for it.
         generator = th.Generator().manual_seed(FIXED_NOISE_SEED)
@@ -199,21 +191,6 @@ class ValueFlowsPolicy(OfflinePolicy):
     def _build_extra_networks(self) -> None:
         """Networks a subclass adds (built before the target copy, so that they draw their initial weights in a
         fixed order after the reference's three)."""
-
-    def _get_constructor_parameters(self) -> Dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(
-            n_critics=self.n_critics,
-            num_samples=self.num_samples,
-            flow_steps=self.flow_steps,
-            q_agg=self.q_agg,
-            clip_flow_actions=self.clip_flow_actions,
-            clip_flow_returns=self.clip_flow_returns,
-            value_layer_norm=self.value_layer_norm,
-            actor_layer_norm=self.actor_layer_norm,
-            extraction=self.extraction,  # (decides how the policy acts: a policy saved on its own keeps it)
-        )
-        return data
 
     def encode_all(self, obs: PyTorchObs, names: Optional[Tuple[str, ...]] = None) -> Dict[str, th.Tensor]:
         """``enc(s)`` of the networks ``names`` (default all; one pass of the shared encoder when
@@ -424,24 +401,8 @@ def _batch_size(obs: PyTorchObs) -> int:
     return first.shape[0]
 
 
-MlpPolicy = ValueFlowsPolicy
-
-
-class CnnPolicy(ValueFlowsPolicy):
-    """Value Flows policy for image observations: IMPALA-small encoders as the reference (one shared by the return
-    fields, one by their targets, one for the BC flow, one for the one-step policy; uint8 channel-first frame
-    stacks; ``features_extractor_kwargs=dict(features_dim=...)`` sizes the dense layer, 512 by default). Takes the
-    arguments of :class:`ValueFlowsPolicy`."""
-
-    def __init__(self, observation_space: spaces.Space, action_space: spaces.Box, lr_schedule: Schedule, **kwargs: Any):
-        kwargs.setdefault("features_extractor_class", ImpalaEncoder)
-        super().__init__(observation_space, action_space, lr_schedule, **kwargs)
-
-
-class MultiInputPolicy(ValueFlowsPolicy):
-    """Value Flows policy for ``Dict`` observations: an IMPALA encoder per image key, vector keys flattened, per
-    encoder. Takes the arguments of :class:`ValueFlowsPolicy`."""
-
-    def __init__(self, observation_space: spaces.Space, action_space: spaces.Box, lr_schedule: Schedule, **kwargs: Any):
-        kwargs.setdefault("features_extractor_class", ImpalaCombinedExtractor)
-        super().__init__(observation_space, action_space, lr_schedule, **kwargs)
+#: ``"MlpPolicy"``, ``"CnnPolicy"``, ``"MultiInputPolicy"`` (:func:`~sb3_cfql.common.policies.policy_aliases`)
+POLICY_ALIASES = policy_aliases(ValueFlowsPolicy)
+MlpPolicy = POLICY_ALIASES["MlpPolicy"]
+CnnPolicy = POLICY_ALIASES["CnnPolicy"]
+MultiInputPolicy = POLICY_ALIASES["MultiInputPolicy"]

@@ -26,14 +26,7 @@ from sb3_cfql.common.flow import flow_matching_loss
 from sb3_cfql.common.inputs import normal, uniform
 from sb3_cfql.common.offline_algorithm import OfflineAlgorithm
 from sb3_cfql.common.validation import check_arguments
-from sb3_cfql.value_flows.policies import (
-    EXTRACTIONS,
-    CnnPolicy,
-    MlpPolicy,
-    MultiInputPolicy,
-    ValueFlowsPolicy,
-    aggregate,
-)
+from sb3_cfql.value_flows.policies import EXTRACTIONS, POLICY_ALIASES, ValueFlowsPolicy, aggregate
 
 #: ``policy_extraction``: "auto" (the reference's main loop: rejection sampling offline, the one-step policy
 #: once the online phase has begun), or one of them throughout.
@@ -120,11 +113,7 @@ class ValueFlows(OfflineAlgorithm):
     :param _init_setup_model: whether or not to build the network at the creation of the instance
     """
 
-    policy_aliases: ClassVar[Dict[str, Type[BasePolicy]]] = {
-        "MlpPolicy": MlpPolicy,
-        "CnnPolicy": CnnPolicy,
-        "MultiInputPolicy": MultiInputPolicy,
-    }
+    policy_aliases: ClassVar[Dict[str, Type[BasePolicy]]] = POLICY_ALIASES
     Inputs: ClassVar[Type[Any]] = ValueFlowsInputs
     policy: ValueFlowsPolicy
     val_loss_keys: ClassVar[Tuple[str, ...]] = (
