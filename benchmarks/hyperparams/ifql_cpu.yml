@@ -4,6 +4,7 @@
 cube-single-singletask-task2-v0:
   n_timesteps: 30000
   policy: MlpPolicy
+  precision: fp32  # as the CFQL/FQL runs: the numerics do not depend on the CPU's bf16 units
   policy_kwargs: "dict(net_arch=[256, 256, 256])"
   expectile: 0.9
   num_samples: 32
