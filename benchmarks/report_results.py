@@ -618,7 +618,10 @@ def write_results_page(
             f"Every seed of a cell must have the same configuration ({FINGERPRINT_FILE}: "
             "`compared.config`, less " + ", ".join(f"`{k}`" for k in NOT_COMPARED) + ") and the same dataset "
             "(`compared.dataset`, its SHA-256); the digests are their first 12 hex digits. "
-            "`python -m benchmarks.report --strict` fails on a cell where they differ or cannot be compared.",
+            "`python -m benchmarks.report --strict` fails on a cell where they differ or cannot be compared. "
+            "A generated dataset's bytes depend on the machine's floating point (MuJoCo's physics): the same "
+            "generator command can give another SHA-256 elsewhere, and runs on that file are then another cell's "
+            "(a run folder refuses to be resumed on it).",
             "",
             fingerprints_markdown(cell_list),
             "",
