@@ -1,0 +1,23 @@
+seed: 2
+sweep:
+- --algos
+- cfql
+- fql
+- --envs
+- cube-single-singletask-task2-v0@hide-orientation
+- --seeds
+- '2'
+- --conf
+- cpu
+- --log-folder
+- /work/main/results/runs
+- --data-dir
+- /work/data
+- --num-cpus
+- '1'
+- --cpus-per-run
+- '1'
+- --num-threads
+- '1'
+- --data-workers
+- '1'
