@@ -8,7 +8,8 @@ Usage::
 Each seed writes ``<log-folder>/<algo>/<env>_<seed>/``:
 
 - ``evaluations.npz``: SB3 ``EvalCallback`` format (``timesteps``, ``results``, ``ep_lengths``, ``successes``),
-  stochastic evaluation on ``sb3_cfql.make_vec_env`` with the dataset's confounder;
+  evaluation on ``sb3_cfql.make_vec_env`` with the dataset's confounder, acting as the reference evaluates each
+  algorithm (the model's ``eval_deterministic``: sampled noise for the flow policies, the mean for IQL and ReBRAC);
 - ``<env>.zip``: the trained model; ``<env>/config.yml`` (hyperparameters used) and ``<env>/args.yml``
   (command line), as rl-zoo writes them;
 - ``progress.csv`` and ``log.txt``: SB3's logger output (training losses, updates/s, evaluations);
@@ -241,7 +242,8 @@ def run_one(
         n_eval_episodes=int(cfg["n_eval_episodes"]),
         eval_freq=int(cfg["eval_freq"]),
         log_path=str(folder),
-        deterministic=False,  # the reference evaluates its flow policies with sampled noise
+        # The reference's evaluation mode: sampled noise for the flow policies, the Gaussian mean for IQL and ReBRAC.
+        deterministic=bool(getattr(model, "eval_deterministic", False)),
         verbose=0 if quiet else 1,
     )
     start = time.perf_counter()
@@ -322,6 +324,7 @@ def _result(algo, env_key, env_id, tag, seed, cfg, folder, wall, eval_time, mode
         device=str(model.device),
         torch_threads=int(th.get_num_threads()),
         numerics=dict(getattr(model, "numerics", {}) or {}),  # what the updates ran with: compiled, precision
+        eval_deterministic=bool(getattr(model, "eval_deterministic", False)),  # how the evaluations acted
         alpha=float(model.alpha) if getattr(model, "alpha", None) is not None else None,  # not every algorithm has one
         confounder=confounder_label(cfg["confounder"]),
         dataset=str(dataset_path),

@@ -187,6 +187,38 @@ def test_run_writes_the_rl_zoo_folder(tiny_run):
     assert (tiny_run["tmp"] / "data" / "generated-2x60" / "cube-single-play-v0-val.npz").is_file()
 
 
+def test_run_evaluates_each_algorithm_as_its_reference_does(tmp_path, tiny_run, monkeypatch):
+    # IQL's reference evaluates the Gaussian mean; sampling its unit-std Gaussian failed nearly every episode.
+    made = []
+    base = run._eval_callback_class
+
+    def recording_class():
+        cls = base()
+
+        class Recording(cls):
+            def __init__(self, *args, **kwargs):
+                super().__init__(*args, **kwargs)
+                made.append(self.deterministic)
+
+        return Recording
+
+    monkeypatch.setattr(run, "_eval_callback_class", recording_class)
+    iql = {k: v for k, v in TINY.items() if k != "flow_steps"}
+    conf = tmp_path / "iql.yml"
+    conf.write_text(yaml.safe_dump({"cube-single-singletask-task2-v0": {**iql, "alpha": 1.0}}))
+    args = [
+        "--env",
+        "cube-single-singletask-task2-v0",
+        "--conf",
+        str(conf),
+        "--data-dir",
+        str(tiny_run["tmp"] / "data"),
+    ]
+    (iql_result,) = run.main(["--algo", "iql", *args, "--log-folder", str(tmp_path / "logs"), "--quiet"])
+    assert made == [True] and iql_result["eval_deterministic"] is True
+    assert tiny_run["result"]["eval_deterministic"] is False  # CFQL: sampled noise, as its reference
+
+
 def test_run_evaluates_at_the_last_step_when_the_budget_is_not_a_multiple_of_eval_freq(tmp_path, tiny_run):
     conf = tiny_conf(tmp_path, n_timesteps=30)
     (result,) = run.main(
