@@ -243,7 +243,7 @@ def run_one(
         eval_freq=int(cfg["eval_freq"]),
         log_path=str(folder),
         # The reference's evaluation mode: sampled noise for the flow policies, the Gaussian mean for IQL and ReBRAC.
-        deterministic=bool(getattr(model, "eval_deterministic", False)),
+        deterministic=model.eval_deterministic,
         verbose=0 if quiet else 1,
     )
     start = time.perf_counter()
@@ -258,6 +258,7 @@ def run_one(
         algo, key, env_id, split_env_key(key)[1], seed, cfg, folder, wall, callback.eval_time_s, model, dataset_path
     )
     result["fingerprint"] = fingerprint["fingerprint"]
+    result["eval_deterministic"] = callback.deterministic  # how the evaluations acted
     result.update(online)
     # What the updates ran with (compiled, precision), next to the configuration; not part of the compared fingerprint.
     write_fingerprint(folder, {**fingerprint, "recorded": {**recorded, "numerics": result["numerics"]}})
@@ -324,7 +325,6 @@ def _result(algo, env_key, env_id, tag, seed, cfg, folder, wall, eval_time, mode
         device=str(model.device),
         torch_threads=int(th.get_num_threads()),
         numerics=dict(getattr(model, "numerics", {}) or {}),  # what the updates ran with: compiled, precision
-        eval_deterministic=bool(getattr(model, "eval_deterministic", False)),  # how the evaluations acted
         alpha=float(model.alpha) if getattr(model, "alpha", None) is not None else None,  # not every algorithm has one
         confounder=confounder_label(cfg["confounder"]),
         dataset=str(dataset_path),
